@@ -1,0 +1,9 @@
+"""Pyomo model -> CasADi graph -> IPOPT (cyipopt or CasADi nlpsol).
+
+Importing this package registers ``pyo.SolverFactory('emodel_ipopt')``.
+"""
+from emodel.solver.nlp import ModelError, PyomoNLP
+from emodel.solver.plugin import EmodelIpopt, translated
+from emodel.solver.translate import TranslationError
+
+__all__ = ["EmodelIpopt", "ModelError", "PyomoNLP", "TranslationError", "translated"]

@@ -1,0 +1,148 @@
+"""Two IPOPT front ends on one translated NLP: cyipopt (default) and CasADi's nlpsol.
+
+Both take the same scaled NLP (``PyomoNLP``) and return the same
+``Outcome``; the Pyomo plugin turns it into ``SolverResults`` and suffixes.
+cyipopt is driven through exact CasADi callbacks (gradient, sparse Jacobian,
+sparse lower-triangular Hessian of the Lagrangian); CasADi's nlpsol builds
+its own derivative functions from the same SX graph.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+BIG = 1e20  # IPOPT treats |bound| >= nlp_upper_bound_inf (1e19) as infinite
+
+
+@dataclass
+class Outcome:
+    status: str              # IPOPT's return status name, e.g. "Solve_Succeeded"
+    message: str
+    x: np.ndarray | None     # scaled primal solution
+    lam_g: np.ndarray | None  # scaled constraint multipliers (IPOPT sign)
+    zl: np.ndarray | None
+    zu: np.ndarray | None
+    objective: float          # scaled, minimised objective value
+    iterations: int
+    seconds: float
+    extra: dict = field(default_factory=dict)
+
+
+# cyipopt's integer status -> IPOPT's ApplicationReturnStatus name
+_IPOPT_STATUS = {
+    0: "Solve_Succeeded", 1: "Solved_To_Acceptable_Level", 2: "Infeasible_Problem_Detected",
+    3: "Search_Direction_Becomes_Too_Small", 4: "Diverging_Iterates", 5: "User_Requested_Stop",
+    6: "Feasible_Point_Found", -1: "Maximum_Iterations_Exceeded", -2: "Restoration_Failed",
+    -3: "Error_In_Step_Computation", -4: "Maximum_CpuTime_Exceeded", -5: "Maximum_WallTime_Exceeded",
+    -10: "Not_Enough_Degrees_Of_Freedom", -11: "Invalid_Problem_Definition", -12: "Invalid_Option",
+    -13: "Invalid_Number_Detected", -100: "Unrecoverable_Exception", -101: "NonIpopt_Exception_Thrown",
+    -102: "Insufficient_Memory", -199: "Internal_Error",
+}
+
+
+def _finite(a):
+    return np.clip(a, -BIG, BIG)
+
+
+def _ipopt_options(options, tee):
+    opts = dict(options or {})
+    if not tee:
+        opts.setdefault("print_level", 0)
+        opts.setdefault("sb", "yes")
+    return opts
+
+
+class _CyipoptCallbacks:
+    def __init__(self, fn):
+        self.fn = fn
+        self.iterations = 0
+        self.objective = fn.objective
+        self.gradient = lambda x: fn.eval_grad(x)
+        self.constraints = fn.constraints
+        self.jacobian = lambda x: fn.eval_jac(x)
+        self.hessian = fn.eval_hess
+        self._jac_structure, self._hess_structure = fn.structures()
+
+    def jacobianstructure(self):
+        return self._jac_structure
+
+    def hessianstructure(self):
+        return self._hess_structure
+
+    def intermediate(self, alg_mod, iter_count, *args):
+        self.iterations = iter_count
+        return True
+
+
+def solve_cyipopt(nlp, p, x0, bounds, warm, options, tee) -> Outcome:
+    import cyipopt
+
+    fn = nlp.functions()
+    fn.set_parameters(p)
+    lbx, ubx, lbg, ubg = bounds
+    cb = _CyipoptCallbacks(fn)
+    problem = cyipopt.Problem(
+        n=fn.nx, m=fn.ng, problem_obj=cb,
+        lb=_finite(lbx), ub=_finite(ubx), cl=_finite(lbg), cu=_finite(ubg),
+    )
+    for key, value in _ipopt_options(options, tee).items():
+        problem.add_option(key, value)
+    lam, zl, zu = warm
+    t0 = time.perf_counter()
+    x, info = problem.solve(
+        x0,
+        lagrange=lam if lam is not None else [],
+        zl=zl if zl is not None else [],
+        zu=zu if zu is not None else [],
+    )
+    seconds = time.perf_counter() - t0
+    status = _IPOPT_STATUS.get(info["status"], "Internal_Error")
+    msg = info["status_msg"]
+    if isinstance(msg, bytes):
+        msg = msg.decode()
+    problem.close()
+    return Outcome(status, msg, np.asarray(x), np.asarray(info["mult_g"]), np.asarray(info["mult_x_L"]),
+                   np.asarray(info["mult_x_U"]), float(info["obj_val"]), cb.iterations, seconds)
+
+
+def solve_casadi(nlp, p, x0, bounds, warm, options, tee) -> Outcome:
+    opts = _ipopt_options(options, tee)
+    key = tuple(sorted((k, repr(v)) for k, v in opts.items()))
+    cache = nlp.__dict__.setdefault("_nlpsol_cache", {})
+    solver = cache.get(key)
+    if solver is None:
+        t0 = time.perf_counter()
+        solver = ca.nlpsol(
+            "emodel", "ipopt", {"x": nlp.x_sym, "p": nlp.p_sym, "f": nlp.f_min, "g": nlp.g},
+            {"ipopt": opts, "print_time": False, "verbose": False, "error_on_fail": False},
+        )
+        cache[key] = solver
+        build = time.perf_counter() - t0
+    else:
+        build = 0.0
+    lbx, ubx, lbg, ubg = bounds
+    lam, zl, zu = warm
+    args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+    if lam is not None:
+        args["lam_g0"] = lam
+    if zl is not None or zu is not None:
+        zl0 = zl if zl is not None else np.zeros_like(x0)
+        zu0 = zu if zu is not None else np.zeros_like(x0)
+        args["lam_x0"] = zu0 - zl0
+    t0 = time.perf_counter()
+    sol = solver(**args)
+    seconds = time.perf_counter() - t0
+    stats = solver.stats()
+    status = stats.get("return_status", "Internal_Error")
+    lam_x = np.asarray(sol["lam_x"]).ravel()
+    return Outcome(
+        status, status.replace("_", " "), np.asarray(sol["x"]).ravel(), np.asarray(sol["lam_g"]).ravel(),
+        np.maximum(-lam_x, 0.0), np.maximum(lam_x, 0.0), float(sol["f"]),
+        int(stats.get("iter_count", 0)), seconds, {"nlpsol_build_seconds": build},
+    )
+
+
+BACKENDS = {"cyipopt": solve_cyipopt, "casadi": solve_casadi}

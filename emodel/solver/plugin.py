@@ -1,0 +1,167 @@
+"""``SolverFactory('emodel_ipopt')``: IPOPT for Pyomo models, without the ASL.
+
+Usage, the familiar Pyomo way::
+
+    solver = pyo.SolverFactory('emodel_ipopt')
+    results = solver.solve(m, tee=False, options={'tol': 1e-8}, backend='cyipopt')
+
+The model is translated once to a CasADi graph and cached (weakly) per
+model; re-solves after a mutable Param or a fixed Var changes value reuse
+the translation.  Structural changes (a constraint added, deactivated or
+replaced; a Var fixed or unfixed; a new objective; new scaling factors) are
+detected and trigger a new translation.
+
+Suffixes, as Pyomo's ipopt plugin: import ``dual`` (constraint multipliers,
+dual = d objective / d bound), ``ipopt_zL_out``/``ipopt_zU_out`` (bound
+multipliers); export ``dual``, ``ipopt_zL_in``/``ipopt_zU_in`` warm-start
+them when the option ``warm_start_init_point='yes'`` is given;
+``scaling_factor`` scales variables, constraints and the objective.
+"""
+from __future__ import annotations
+
+import time
+import weakref
+
+import pyomo.environ as pyo
+from pyomo.opt import SolverFactory, SolverResults, SolverStatus, TerminationCondition as TC
+
+from emodel.solver.backends import BACKENDS
+from emodel.solver.nlp import PyomoNLP
+
+_TERMINATION = {
+    "Solve_Succeeded": TC.optimal,
+    "Solved_To_Acceptable_Level": TC.locallyOptimal,
+    "Feasible_Point_Found": TC.feasible,
+    "Infeasible_Problem_Detected": TC.infeasible,
+    "Search_Direction_Becomes_Too_Small": TC.minStepLength,
+    "Diverging_Iterates": TC.unbounded,
+    "User_Requested_Stop": TC.userInterrupt,
+    "Maximum_Iterations_Exceeded": TC.maxIterations,
+    "Maximum_CpuTime_Exceeded": TC.maxTimeLimit,
+    "Maximum_WallTime_Exceeded": TC.maxTimeLimit,
+    "Restoration_Failed": TC.other,
+    "Error_In_Step_Computation": TC.error,
+    "Not_Enough_Degrees_Of_Freedom": TC.invalidProblem,
+    "Invalid_Problem_Definition": TC.invalidProblem,
+    "Invalid_Option": TC.error,
+    "Invalid_Number_Detected": TC.error,
+    "Unrecoverable_Exception": TC.internalSolverError,
+    "NonIpopt_Exception_Thrown": TC.internalSolverError,
+    "Insufficient_Memory": TC.resourceInterrupt,
+    "Internal_Error": TC.internalSolverError,
+}
+
+_cache: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def translated(model, eliminate: bool = True) -> PyomoNLP:
+    """The cached translation of ``model``, rebuilt when its structure changed."""
+    nlp = _cache.get(model)
+    if nlp is None or nlp.eliminate != eliminate or not nlp.is_current(model):
+        nlp = PyomoNLP(model, eliminate=eliminate)
+        nlp.eliminate = eliminate
+        _cache[model] = nlp
+    return nlp
+
+
+@SolverFactory.register("emodel_ipopt", doc="IPOPT through cyipopt or CasADi with exact derivatives (emodel)")
+class EmodelIpopt:
+    """Pyomo solver plugin; see the module docstring."""
+
+    def __init__(self, **kwds):
+        self.options = dict(kwds.pop("options", {}) or {})
+        self.backend = kwds.pop("backend", "cyipopt")
+        self.name = "emodel_ipopt"
+
+    # Pyomo's solver protocol
+    def available(self, exception_flag=True):
+        return True
+
+    def license_is_valid(self):
+        return True
+
+    def version(self):
+        import cyipopt
+
+        return tuple(int(v) for v in cyipopt.__version__.split(".")[:3] if v.isdigit())
+
+    def warm_start_capable(self):
+        return True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *args):
+        pass
+
+    def solve(self, model, tee=False, options=None, load_solutions=True, backend=None,
+              eliminate=True, **kwds):
+        """Solve ``model`` with IPOPT; return a Pyomo ``SolverResults``.
+
+        backend: 'cyipopt' (default) or 'casadi'.  eliminate: substitute
+        ``dxdt == rhs`` definitions away (default True).
+        """
+        if kwds.pop("symbolic_solver_labels", None) is not None or kwds.pop("keepfiles", None) is not None:
+            pass  # accepted for compatibility; there are no files
+        if kwds:
+            raise TypeError(f"emodel_ipopt.solve() got unexpected arguments: {', '.join(kwds)}")
+        backend = backend or self.backend
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {sorted(BACKENDS)}, got {backend!r}")
+        opts = dict(self.options)
+        opts.update(options or {})
+        t_start = time.perf_counter()
+        new = _cache.get(model)
+        nlp = translated(model, eliminate=eliminate)
+        translate_seconds = nlp.translate_seconds if nlp is not new else 0.0
+        fn = nlp.functions()
+        built_before = fn.build_seconds
+        if backend == "cyipopt":
+            fn.build_derivatives()
+
+        p = nlp.parameter_values()
+        lbx, ubx = nlp.variable_bounds()
+        lbg, ubg = nlp.constraint_bounds()
+        x0 = nlp.initial_point(lbx, ubx)
+        if backend == "cyipopt":
+            nlp.check_point(x0, p)  # fg is compiled for cyipopt anyway: check before IPOPT sees x0
+        warm = (None, None, None)
+        if str(opts.get("warm_start_init_point", "no")).lower() == "yes":
+            warm = nlp.warm_multipliers()
+        outcome = BACKENDS[backend](nlp, p, x0, (lbx, ubx, lbg, ubg), warm, opts, tee)
+        if outcome.status == "Invalid_Number_Detected":
+            # IPOPT stopped at once on a NaN/inf; name the component that produced it.
+            nlp.check_point(x0, p, derivatives=True)
+        derivative_seconds = fn.build_seconds - built_before
+        if load_solutions and outcome.x is not None:
+            nlp.load(outcome.x, p, outcome.lam_g, outcome.zl, outcome.zu)
+
+        results = SolverResults()
+        tc = _TERMINATION.get(outcome.status, TC.unknown)
+        results.solver.name = f"emodel_ipopt[{backend}]"
+        results.solver.termination_condition = tc
+        results.solver.status = TC.to_solver_status(tc) if tc is not TC.locallyOptimal else SolverStatus.ok
+        results.solver.message = outcome.message
+        results.solver.return_code = outcome.status
+        results.solver.iterations = outcome.iterations
+        wall = time.perf_counter() - t_start
+        results.solver.wallclock_time = wall
+        results.solver.time = wall
+        results.solver.timing = {
+            "translate": translate_seconds,
+            "derivatives": derivative_seconds + outcome.extra.get("nlpsol_build_seconds", 0.0),
+            "ipopt": outcome.seconds,
+            "total": wall,
+        }
+        objective = outcome.objective / (nlp.sense * nlp.obj_scale)
+        results.problem.name = model.name
+        results.problem.sense = pyo.minimize if nlp.sense > 0 else pyo.maximize
+        if nlp.sense > 0:
+            results.problem.upper_bound = objective
+        else:
+            results.problem.lower_bound = objective
+        results.problem.number_of_objectives = 1
+        results.problem.number_of_constraints = len(nlp.rows)
+        results.problem.number_of_variables = len(nlp.x_vars)
+        results.solver.objective = objective
+        return results
