@@ -240,6 +240,8 @@ def sweep(
     """
     keys = list(grid)
     points = grid_points(grid)
+    if not points:
+        raise ValueError(f"the sweep grid {dict(grid)} has no points; give every name at least one value")
     store = _ResultFile(out, keys) if out is not None else None
     finished = store.load() if store is not None else {}
     pending = [point for point in points if _key(point, keys) not in finished]

@@ -134,3 +134,10 @@ def counted_point(point, warm, *, log, crash_at=None):
     if crash_at is not None and calls >= crash_at:
         os._exit(3)
     return chained_point(point, warm)
+
+
+def interrupting_point(point, warm):
+    """Like chained_point, but the user presses Ctrl-C at NS=3, NP=1."""
+    if (point["NS"], point["NP"]) == (3, 1):
+        raise KeyboardInterrupt
+    return chained_point(point, warm)

@@ -49,6 +49,8 @@ def test_coupled_quadratic_needs_branching_and_matches_enumeration():
     assert check.point == expected_point
     assert check.nlp_solves == BOX_POINTS
     assert result.nlp_solves <= 0.25 * check.nlp_solves
+    parallel = enumerate_box(problem.evaluate, BOX, jobs=2, progress=False)
+    assert parallel.point == expected_point and parallel.objective == check.objective
 
 
 @pytest.mark.parametrize("sense", ["min", "max"])
@@ -164,3 +166,12 @@ def test_relax_must_report_every_integer_variable():
 
     with pytest.raises(ValueError, match="no value for NP"):
         branch_and_bound(relax, BOX, progress=False)
+
+
+def test_node_limit_stops_with_a_valid_bound_and_gap():
+    problem = Quadratic(q=((9.05, 3.0), (3.0, 1.05)), centre=(6.3, 6.7))
+    result = branch_and_bound(problem.relax, BOX, evaluate=problem.evaluate, max_nodes=1, progress=False)
+    assert result.status == "node_limit"
+    # The root relaxation (6.3, 6.7) with f = 0 bounds every integer point from below.
+    assert 0.0 <= result.bound <= result.objective
+    assert result.gap == pytest.approx((result.objective - result.bound) / result.objective)

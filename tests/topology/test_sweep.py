@@ -12,7 +12,7 @@ import pytest
 from emodel.topology import grid_points, sweep
 
 from . import problems
-from .problems import chained_point, counted_point, failing_point, screen_small_pack
+from .problems import chained_point, counted_point, failing_point, interrupting_point, screen_small_pack
 
 GRID = {"NS": range(2, 5), "NP": range(1, 5)}  # 12 points, chains along NP
 TESTS_DIR = Path(__file__).resolve().parents[1]
@@ -70,6 +70,15 @@ def test_rerun_solves_only_points_missing_from_the_file(tmp_path):
     assert log.read_text().split() == ["4,1", "4,2", "4,3", "4,4"]
     assert len(table) == 12 and (table["status"].notna()).all()
     assert len(pd.read_csv(out)) == 12
+
+
+def test_ctrl_c_stops_the_sweep_and_keeps_the_finished_rows(tmp_path):
+    out = tmp_path / "surface.csv"
+    with pytest.raises(KeyboardInterrupt):
+        sweep(interrupting_point, GRID, out=out, progress=False)
+    # In this process chains run one after another: the NS = 2 chain was complete.
+    written = pd.read_csv(out)
+    assert list(zip(written["NS"], written["NP"])) == [(2, 1), (2, 2), (2, 3), (2, 4)]
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
