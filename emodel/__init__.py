@@ -7,3 +7,8 @@ import emodel.dae  # noqa: F401  (registers emodel.trapezoidal)
 import emodel.solver  # noqa: F401  (registers emodel_ipopt)
 
 __version__ = "0.1.0"
+from emodel.params import (  # noqa: E402  parameter sets (issue 3)
+    Aircraft, Airframe, Cell, Design, DuctedFan, ESC, Environment, Motor, ParameterError,
+    load_aircraft,
+)
+from emodel.steady import cruise_optimum, design_topology, steady_state  # noqa: E402  (issue 3)

@@ -1,0 +1,261 @@
+"""The small base every component block shares.
+
+A component is declared with :func:`component_block`, a thin layer over
+Pyomo's ``declare_custom_block(name, rule="build")`` that adds IDAES-style
+configuration: the class's ``CONFIG`` (a ``pyomo.common.config.ConfigDict``
+with a domain, a default and a sentence of doc per option) is filled from the
+constructor's keyword arguments and validated before ``build()`` runs::
+
+    m.cell = Cell(params=ac.cell, time=m.t, dynamic=False, time_scale=m.tf)
+
+Inside ``build()`` the options are ``self.config``.
+
+Time.  With ``time=None`` a block is one steady point: scalar Vars, no
+DerivativeVars.  With a ContinuousSet (usually normalised, tau in [0, 1]) every
+quantity is indexed by it and every ODE is written at every point as
+``dXdt[t] == time_scale * rhs[t]`` with ``dXdt = DerivativeVar(X, wrt=time,
+units=<X's units>)`` (see :meth:`ComponentData.add_state`).
+
+Connections.  A block's inputs are *named Expressions* on the block (IDAES
+would call them ports): pass the source (a Var, Expression, indexed component
+or number in the port's SI unit) to the constructor, or, where two blocks
+need each other, connect it after both exist with ``block.connect(name,
+source)``.  Either way the source expression is substituted, so connecting
+adds no variables and no equations to the NLP.
+
+Scaling.  Every Var is declared through :meth:`ComponentData.add_var` with
+units, bounds, an initial value and a scaling factor; the factor goes into the
+block's ``scaling_factor`` Suffix (EXPORT), one entry per Var component.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import pyomo.environ as pyo
+from pyomo.common.config import Bool, ConfigDict, ConfigValue
+from pyomo.core.base.block import BlockData, declare_custom_block
+from pyomo.dae import ContinuousSet, DerivativeVar
+
+units = pyo.units
+
+__all__ = ["component_block", "ComponentData", "time_config", "instance_of", "units"]
+
+
+def instance_of(cls):
+    """ConfigValue domain accepting only instances of ``cls`` (a parameter dataclass)."""
+    def domain(value):
+        if not isinstance(value, cls):
+            raise ValueError(f"expected a {cls.__module__}.{cls.__qualname__}, "
+                             f"got {type(value).__name__}")
+        return value
+    domain.__name__ = cls.__name__
+    return domain
+
+
+def _time_set(value):
+    if value is not None and not isinstance(value, ContinuousSet):
+        raise ValueError(f"time must be a pyomo.dae ContinuousSet or None, got {type(value).__name__}")
+    return value
+
+
+def time_config(*, dynamic: bool) -> ConfigDict:
+    """The options every component has: ``time``, ``time_scale`` and, if it has
+    a dynamic mode, ``dynamic``."""
+    config = ConfigDict()
+    config.declare("time", ConfigValue(
+        default=None, domain=_time_set,
+        doc="ContinuousSet to index by (normalised or in seconds); None: one steady point"))
+    config.declare("time_scale", ConfigValue(
+        default=1.0,
+        doc="seconds per unit of `time`: a Pyomo Var/Param/expression in s, or a float in s; "
+            "1.0 when the time set is in seconds"))
+    if dynamic:
+        config.declare("dynamic", ConfigValue(
+            default=False, domain=Bool, doc="write the dynamic mode (needs a time set)"))
+    return config
+
+
+def component_block(name: str):
+    """Declare a component block class ``name`` from a ``ComponentData`` subclass.
+
+    Keyword arguments of the constructor that are options of the class's
+    ``CONFIG`` are validated and stored for ``build()``; the rest go to
+    ``pyomo.environ.Block``.
+    """
+    def decorate(data_class):
+        declare_custom_block(name, rule=lambda block, *index: block.build())(data_class)
+        block_class = getattr(sys.modules[data_class.__module__], name)
+        block_init = block_class.__init__
+
+        def __init__(self, *args, **kwargs):
+            options = {k: kwargs.pop(k) for k in list(kwargs) if k in data_class.CONFIG}
+            self._component_config = data_class.CONFIG(options)
+            block_init(self, *args, **kwargs)
+
+        block_class.__init__ = __init__
+        block_class.__doc__ = data_class.__doc__
+        return data_class
+    return decorate
+
+
+def _is_indexed(source) -> bool:
+    return getattr(source, "is_indexed", lambda: False)()
+
+
+class ComponentData(BlockData):
+    """Helpers for declaring a component's Vars, inputs, equations and states."""
+
+    CONFIG = time_config(dynamic=False)
+    REQUIRED: tuple[str, ...] = ()  # options without a default
+
+    def build(self):
+        self.config = self.parent_component()._component_config
+        missing = [name for name in self.REQUIRED if self.config[name] is None]
+        if missing:
+            raise ValueError(f"{self.name}: missing option(s) {', '.join(missing)} "
+                             f"({'; '.join(self.CONFIG.get(n).doc for n in missing)})")
+        if getattr(self.config, "dynamic", False) and self.config.time is None:
+            raise ValueError(f"{self.name}: dynamic=True needs a time set (time=...)")
+        self.scaling_factor = pyo.Suffix(direction=pyo.Suffix.EXPORT)
+        self._input_units = {}
+
+    # -- indexing ---------------------------------------------------------------
+
+    @property
+    def time(self):
+        return self.config.time
+
+    @property
+    def points(self):
+        """The time points, or [None] for a steady point (Pyomo scalars accept [None])."""
+        return [None] if self.time is None else list(self.time)
+
+    def _over_time(self, component_class, rule=None, **kwargs):
+        if self.time is None:
+            if rule is not None:
+                kwargs["rule"] = lambda b: rule(b, None)
+            return component_class(**kwargs)
+        if rule is not None:
+            kwargs["rule"] = rule
+        return component_class(self.time, **kwargs)
+
+    # -- declarations -------------------------------------------------------------
+
+    def add_var(self, name, *, units, bounds, initialize, scale, doc, over_time=True, **kwargs):
+        """A Var with units, bounds, an initial value and a scaling factor."""
+        if over_time:
+            var = self._over_time(pyo.Var, units=units, bounds=bounds,
+                                  initialize=initialize, doc=doc, **kwargs)
+        else:
+            var = pyo.Var(units=units, bounds=bounds, initialize=initialize, doc=doc, **kwargs)
+        self.add_component(name, var)
+        self.scaling_factor[var] = scale
+        return var
+
+    def add_expression(self, name, rule, *, doc, over_time=True):
+        """A named Expression, ``rule(block, t)`` (t is None at a steady point)."""
+        if over_time:
+            expression = self._over_time(pyo.Expression, rule=rule, doc=doc)
+        else:
+            expression = pyo.Expression(expr=rule(self, None), doc=doc)
+        self.add_component(name, expression)
+        return expression
+
+    def add_constraint(self, name, rule, *, doc):
+        """A named equation over time, ``rule(block, t)``."""
+        constraint = self._over_time(pyo.Constraint, rule=rule, doc=doc)
+        self.add_component(name, constraint)
+        return constraint
+
+    def add_input(self, name, source, *, units, default, doc, over_time=True):
+        """An input port: a named Expression equal to ``source`` (or ``default``).
+
+        ``source`` may be an indexed component (read at each time point), a
+        scalar Var/Param/expression, or a number in ``units``.
+        """
+        self._input_units[name] = units
+        value = default if source is None else source
+        self._check_units(name, value)
+        self.add_expression(name, lambda b, t: self._element(value, t, units, name),
+                            doc=doc, over_time=over_time)
+        return getattr(self, name)
+
+    def connect(self, name, source):
+        """Set input port ``name`` to ``source`` after construction (see module doc)."""
+        if name not in self._input_units:
+            raise KeyError(f"{self.name} has no input {name!r}; inputs: {', '.join(self._input_units)}")
+        self._check_units(name, source)
+        port = getattr(self, name)
+        for index in port:
+            port[index].set_value(self._element(source, index, self._input_units[name], name))
+
+    def _element(self, source, t, unit, name):
+        if isinstance(source, (int, float)):
+            return source * unit
+        if _is_indexed(source):
+            if t is None:
+                raise ValueError(f"{self.name}.{name}: got the indexed {source.name} "
+                                 f"for a steady point (time=None); pass one element")
+            return source[t]
+        return source
+
+    def _check_units(self, name, source):
+        """Fail early, naming the port, when a source's units are not the port's."""
+        if isinstance(source, (int, float)):
+            return
+        sample = source[next(iter(source.index_set()))] if _is_indexed(source) else source
+        expected = pyo.units._get_pint_units(self._input_units[name])
+        found = pyo.units._get_pint_units(sample)
+        try:
+            factor = (1.0 * found).to(expected).magnitude
+        except Exception:  # pint's DimensionalityError
+            factor = None
+        if factor is None or abs(factor - 1.0) > 1e-12:
+            raise ValueError(f"{self.name}.{name}: the source is in {found or 'dimensionless'}, "
+                             f"expected {expected}; give it in {expected} with pyomo.environ.units "
+                             f"(e.g. 20.0 * units.kg + pack.cell_mass)")
+
+    def add_state(self, name, *, units, bounds, initialize, scale, doc, ode_name, rhs):
+        """A differential state X (a Var over time) and its ODE, see :meth:`add_ode`."""
+        state = self.add_var(name, units=units, bounds=bounds, initialize=initialize,
+                             scale=scale, doc=doc)
+        self.add_ode(state, ode_name, rhs)
+        return state
+
+    def add_ode(self, state, ode_name, rhs):
+        """``dX_dt[t] == time_scale * rhs(b, t)`` at every time point, X = ``state``.
+
+        ``rhs`` is in X's units per second; the DerivativeVar ``d<X>_dt`` is
+        in X's units (the time set is normalised by ``time_scale``) and gets
+        X's scaling factor.
+        """
+        if "time_scale" not in self._input_units:
+            self.add_input("time_scale", self.config.time_scale, units=units.s, default=1.0,
+                           doc="seconds per unit of the time set", over_time=False)
+        name = state.local_name
+        derivative = DerivativeVar(state, wrt=self.time, units=pyo.units.get_units(state),
+                                   doc=f"d{name}/dtau in {name}'s units per unit of the time set")
+        self.add_component(f"d{name}_dt", derivative)
+        self.scaling_factor[derivative] = self.scaling_factor[state]
+        self.add_constraint(ode_name, lambda b, t: derivative[t] == b.time_scale * rhs(b, t),
+                            doc=f"{state.doc}: ODE")
+
+    def initialize_from(self, steady, names=None):
+        """Set this block's own Vars (those named in ``names``, default: every Var
+        whose name is in ``steady``) to the values of a steady-state Series at
+        every time point, clipped into their bounds; fixed Vars are left alone."""
+        for var in self.component_objects(pyo.Var, descend_into=False):
+            key = var.local_name
+            if (names is None or key in names) and key in steady.index:
+                for data in var.values():
+                    if not data.fixed:
+                        data.set_value(_clip(float(steady[key]), data.lb, data.ub))
+
+
+def _clip(value, lower, upper):
+    if lower is not None and value < lower:
+        return lower
+    if upper is not None and value > upper:
+        return upper
+    return value

@@ -1,0 +1,82 @@
+"""The propulsion chain cell -> pack -> ESC/motor -> ducted fan for n_units units (MODEL.md s.2-5)."""
+
+from __future__ import annotations
+
+from pyomo.common.config import ConfigValue, In
+
+from emodel import params
+from emodel.components.base import ComponentData, component_block, instance_of, time_config, units
+from emodel.components.cell import Cell
+from emodel.components.ducted_fan import DuctedFan
+from emodel.components.esc_motor import EscMotor
+from emodel.components.pack import Pack
+
+__all__ = ["Propulsion"]
+
+
+@component_block("Propulsion")
+class PropulsionData(ComponentData):
+    """Sub-blocks ``cell``, ``pack``, ``esc_motor``, ``fan``, wired without extra variables.
+
+    Options: ``aircraft`` (emodel.params.Aircraft), ``time``, ``time_scale``,
+    ``dynamic`` (cell filter and rotor dynamics with PI speed control),
+    ``esc_model`` (None: the aircraft's), ``NS``/``NP`` (shared scalar Vars;
+    None: the pack's own, bounded by the design box), ``integer``, and the
+    inputs ``V`` (airspeed, m/s) and ``rho`` (air density, kg/m^3).
+
+    Wiring: the pack reads the cell's U_B, I_B; the motor reads the pack's
+    U_BP, I_BP; the fan reads the motor's omega; the motor's load torque is
+    connected to the fan's Q_P (and the fan's inertia added to the rotor's).
+
+    Exposed: ``thrust`` (N, all fans), ``cell_mass`` (kg), ``power_battery``
+    (U_BP I_BP, W), ``NS``, ``NP``.
+    """
+
+    CONFIG = time_config(dynamic=True)
+    REQUIRED = ("aircraft",)
+    CONFIG.declare("aircraft", ConfigValue(domain=instance_of(params.Aircraft), doc="parameter set"))
+    CONFIG.declare("esc_model", ConfigValue(default=None, domain=In((None,) + params.ESC.MODELS),
+                                            doc='"current" or "power"; None: aircraft.esc.model'))
+    CONFIG.declare("NS", ConfigValue(default=None, doc="shared NS Var"))
+    CONFIG.declare("NP", ConfigValue(default=None, doc="shared NP Var"))
+    CONFIG.declare("integer", ConfigValue(default=False, doc="own NS, NP over the Integers"))
+    CONFIG.declare("V", ConfigValue(default=None, doc="airspeed (m/s)"))
+    CONFIG.declare("rho", ConfigValue(default=None, doc="air density (kg/m^3)"))
+
+    def build(self):
+        super().build()
+        ac = self.config.aircraft
+        time, dynamic = self.time, self.config.dynamic
+        self.add_input("V", self.config.V, units=units.m / units.s, default=0.5 * (
+            ac.airframe.V_min + ac.airframe.V_max), doc="airspeed")
+        self.add_input("rho", self.config.rho, units=units.kg / units.m**3,
+                       default=ac.environment.rho0, doc="air density")
+        time_scale = self.config.time_scale
+
+        self.cell = Cell(params=ac.cell, time=time, dynamic=dynamic, time_scale=time_scale)
+        self.pack = Pack(params=ac.cell, design=ac.design, time=time, NS=self.config.NS,
+                         NP=self.config.NP, integer=self.config.integer,
+                         U_B=self.cell.U_B, I_B=self.cell.I_B)
+        self.esc_motor = EscMotor(esc=ac.esc, motor=ac.motor, model=self.config.esc_model,
+                                  time=time, dynamic=dynamic, time_scale=time_scale,
+                                  load_inertia=ac.ducted_fan.inertia,
+                                  U_BP=self.pack.U_BP, I_BP=self.pack.I_BP)
+        self.fan = DuctedFan(params=ac.ducted_fan, n_units=ac.motor.n_units, time=time,
+                             omega=self.esc_motor.omega, V=self.V, rho=self.rho)
+        self.esc_motor.connect("load_torque", self.fan.Q_P)
+
+        self.add_expression("thrust", lambda b, t: b.fan.T[t], doc="thrust of all fans")
+        self.add_expression("power_battery", lambda b, t: b.pack.U_BP[t] * b.pack.I_BP[t],
+                            doc="pack power U_BP I_BP")
+        self.add_expression("cell_mass", lambda b, t: b.pack.cell_mass, doc="mass of the cells",
+                            over_time=False)
+
+    @property
+    def NS(self):
+        """Number of cells in series (the pack's Var or its Reference to a shared one)."""
+        return self.pack.NS
+
+    @property
+    def NP(self):
+        """Number of cells in parallel."""
+        return self.pack.NP
