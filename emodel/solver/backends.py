@@ -55,16 +55,40 @@ def _ipopt_options(options, tee):
     return opts
 
 
+class NonFiniteDerivative(ArithmeticError):
+    """A derivative evaluated to NaN/inf at ``x`` (cyipopt-wheels crashes on those)."""
+
+    def __init__(self, what, x):
+        super().__init__(f"{what} is not finite")
+        self.what, self.x = what, np.array(x)
+
+
 class _CyipoptCallbacks:
+    """cyipopt's problem object.  Derivatives are checked for NaN/inf before
+    IPOPT sees them: cyipopt-wheels 1.7.0.dev0 segfaults on a non-finite
+    Jacobian entry (reproduced here), while an exception stops it cleanly."""
+
     def __init__(self, fn):
         self.fn = fn
         self.iterations = 0
         self.objective = fn.objective
-        self.gradient = lambda x: fn.eval_grad(x)
         self.constraints = fn.constraints
-        self.jacobian = lambda x: fn.eval_jac(x)
-        self.hessian = fn.eval_hess
         self._jac_structure, self._hess_structure = fn.structures()
+
+    @staticmethod
+    def _finite(values, what, x):
+        if not np.isfinite(values).all():
+            raise NonFiniteDerivative(what, x)
+        return values
+
+    def gradient(self, x):
+        return self._finite(self.fn.eval_grad(x), "objective gradient", x)
+
+    def jacobian(self, x):
+        return self._finite(self.fn.eval_jac(x), "constraint Jacobian", x)
+
+    def hessian(self, x, lam, sigma):
+        return self._finite(self.fn.eval_hess(x, lam, sigma), "Hessian of the Lagrangian", x)
 
     def jacobianstructure(self):
         return self._jac_structure
@@ -92,12 +116,17 @@ def solve_cyipopt(nlp, p, x0, bounds, warm, options, tee) -> Outcome:
         problem.add_option(key, value)
     lam, zl, zu = warm
     t0 = time.perf_counter()
-    x, info = problem.solve(
-        x0,
-        lagrange=lam if lam is not None else [],
-        zl=zl if zl is not None else [],
-        zu=zu if zu is not None else [],
-    )
+    try:
+        x, info = problem.solve(
+            x0,
+            lagrange=lam if lam is not None else [],
+            zl=zl if zl is not None else [],
+            zu=zu if zu is not None else [],
+        )
+    except NonFiniteDerivative as exc:
+        problem.close()
+        return Outcome("Invalid_Number_Detected", f"Invalid number: {exc}", None, None, None, None, float("nan"),
+                       cb.iterations, time.perf_counter() - t0, {"bad_point": exc.x})
     seconds = time.perf_counter() - t0
     status = _IPOPT_STATUS.get(info["status"], "Internal_Error")
     msg = info["status_msg"]

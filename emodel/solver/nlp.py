@@ -35,7 +35,7 @@ from pyomo.core.expr.relational_expr import (
 )
 from pyomo.dae import DerivativeVar
 
-from emodel.solver.translate import TranslationError, Translator, sub
+from emodel.solver.translate import TranslationError, Translator, div, sub
 
 INF = math.inf
 
@@ -73,6 +73,35 @@ def _factor(factors, data) -> float:
     return 1.0 if f is None else f
 
 
+def _active_constraints(model) -> list:
+    out = []
+    for comp in model.component_objects(pyo.Constraint, active=True, descend_into=True):
+        if comp.is_indexed():
+            out.extend(c for c in comp.values() if c.active)
+        else:
+            out.append(comp)
+    return out
+
+
+class _Symbols:
+    """Scalar SX symbols made in chunks (one CasADi call per 4096, not per symbol)."""
+
+    CHUNK = 4096
+
+    def __init__(self, prefix):
+        self.prefix = prefix
+        self.items: list = []
+        self._free: list = []
+
+    def new(self):
+        if not self._free:
+            block = ca.SX.sym(f"{self.prefix}{len(self.items)}_", self.CHUNK)
+            self._free = ca.vertsplit(block)[::-1]
+        s = self._free.pop()
+        self.items.append(s)
+        return s
+
+
 @dataclass
 class _Row:
     """One constraint: lower <= body <= upper (bounds may be Pyomo expressions of Params)."""
@@ -103,15 +132,14 @@ class PyomoNLP:
         self._factors_key = tuple(sorted(factors.items()))
         self.obj_scale = _factor(factors, self.objective)
 
-        constraints = list(model.component_data_objects(pyo.Constraint, active=True, descend_into=True))
+        constraints = _active_constraints(model)
         self._structure = [(c, c.expr) for c in constraints]
 
         # Defining equations dxdt[t] == rhs (found before translation so that
         # the defined variable keeps an unscaled symbol that can be substituted).
         defining: dict[int, tuple] = {}
         if eliminate:
-            for c in constraints:
-                e = c.expr
+            for c, e in self._structure:
                 if e.__class__ is not EqualityExpression:
                     continue
                 lhs, rhs = e.args
@@ -127,38 +155,29 @@ class PyomoNLP:
         self.x_scale: list[float] = []
         self.p_objs: list = []        # fixed VarData and mutable ParamData
         self.e_vars: list = []        # eliminated (defined) variables
-        x_syms: list = []
-        e_syms: list = []
-        p_syms: list = []
+        x_syms, e_syms, p_syms = _Symbols("x"), _Symbols("e"), _Symbols("p")
         leaf_of: dict[int, object] = {}
-        watch = [None, False]  # [id of a defined var, seen while translating its definition]
 
         def leaf(obj):
             key = id(obj)
-            if key == watch[0]:
-                watch[1] = True
             sym = leaf_of.get(key)
             if sym is not None:
                 return sym
             if obj.is_parameter_type() or obj.fixed:
-                s = ca.SX.sym(f"p{len(p_syms)}")
-                p_syms.append(s)
+                s = p_syms.new()
                 self.p_objs.append(obj)
-                leaf_of[key] = s
-                return s
-            if key in defining:
-                s = ca.SX.sym(f"e{len(e_syms)}")
-                e_syms.append(s)
+            elif key in defining:
+                s = e_syms.new()
                 self.e_vars.append(obj)
-                leaf_of[key] = s
-                return s
-            s = ca.SX.sym(f"x{len(x_syms)}")
-            x_syms.append(s)
-            self.x_vars.append(obj)
-            sx = _factor(factors, obj)
-            self.x_scale.append(sx)
-            leaf_of[key] = expr = s / sx if sx != 1.0 else s
-            return expr
+            else:
+                s = x_syms.new()
+                self.x_vars.append(obj)
+                sx = _factor(factors, obj) if factors else 1.0
+                self.x_scale.append(sx)
+                if sx != 1.0:
+                    s = div(s, sx)
+            leaf_of[key] = s
+            return s
 
         tr = Translator(leaf)
         self._translator = tr
@@ -166,47 +185,48 @@ class PyomoNLP:
         tr.where = self.objective
         f = tr(self.objective_expr)
 
+        # Definitions first: a defined variable met before (or inside) its own
+        # definition is kept as an ordinary variable and equation.
+        defs: dict[int, object] = {}  # id(var) -> translated rhs
+        self.def_cons: list = []
+        for key, (c, var, other) in defining.items():
+            seen = key in leaf_of
+            tr.where = c
+            rhs = tr(other)
+            if not seen and key not in leaf_of:
+                leaf(var)
+                defs[key] = rhs
+                self.def_cons.append(c)
+        def_ids = {id(c) for c in self.def_cons}
+
         rows: list[_Row] = []
         g_list: list = []
         g_scale: list[float] = []
-        defs: dict[int, object] = {}  # id(var) -> translated rhs
-        self.def_cons: list = []
         for c, e in self._structure:
+            if id(c) in def_ids:
+                continue
             tr.where = c
-            d = defining.get(id(e.args[0])) or (defining.get(id(e.args[1])) if e.__class__ is EqualityExpression else None)
-            if d is not None and d[0] is c:
-                _, var, other = d
-                watch[0], watch[1] = id(var), False
-                rhs = tr(other)
-                watch[0] = None
-                leaf(var)
-                if not watch[1]:
-                    defs[id(var)] = rhs
-                    self.def_cons.append(c)
-                    continue
-                # x appears on both sides: keep it as an ordinary equation
-                # (its symbol stays in e_syms and is freed below).
             row, body = self._row(c, e, tr)
             rows.append(row)
             g_list.append(body)
-            g_scale.append(_factor(factors, c))
+            g_scale.append(_factor(factors, c) if factors else 1.0)
         self.rows = rows
 
         # Defined variables whose definition was rejected become decision variables.
         e_keep, e_syms_keep, e_rhs = [], [], []
-        for var, sym in zip(self.e_vars, e_syms):
+        for var, sym in zip(self.e_vars, e_syms.items):
             if id(var) in defs:
                 e_keep.append(var)
                 e_syms_keep.append(sym)
                 e_rhs.append(defs[id(var)])
             else:
-                x_syms.append(sym)
+                x_syms.items.append(sym)
                 self.x_vars.append(var)
                 self.x_scale.append(1.0)
         self.e_vars = e_keep
 
-        x_all = ca.vertcat(*x_syms) if x_syms else ca.SX(0, 1)
-        p = ca.vertcat(*p_syms) if p_syms else ca.SX(0, 1)
+        x_all = ca.vertcat(*x_syms.items) if x_syms.items else ca.SX(0, 1)
+        p = ca.vertcat(*p_syms.items) if p_syms.items else ca.SX(0, 1)
         g = ca.vertcat(*[ca.SX(v) if isinstance(v, float) else v for v in g_list]) if g_list else ca.SX(0, 1)
         f = ca.SX(f)
         self.f_full, self.g_full = f, g

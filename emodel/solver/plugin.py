@@ -131,7 +131,12 @@ class EmodelIpopt:
         outcome = BACKENDS[backend](nlp, p, x0, (lbx, ubx, lbg, ubg), warm, opts, tee)
         if outcome.status == "Invalid_Number_Detected":
             # IPOPT stopped at once on a NaN/inf; name the component that produced it.
-            nlp.check_point(x0, p, derivatives=True)
+            bad = outcome.extra.get("bad_point")
+            if bad is None:
+                nlp.check_point(x0, p, derivatives=True)
+            else:
+                where = "the starting point" if outcome.iterations == 0 else f"IPOPT iteration {outcome.iterations}"
+                nlp.check_point(bad, p, what=where, derivatives=True)
         derivative_seconds = fn.build_seconds - built_before
         if load_solutions and outcome.x is not None:
             nlp.load(outcome.x, p, outcome.lam_g, outcome.zl, outcome.zu)
