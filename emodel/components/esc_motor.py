@@ -17,7 +17,7 @@ class EscMotorData(ComponentData):
     Options: ``esc``, ``motor`` (emodel.params.ESC, .Motor), ``model``
     ("current" or "power"; None: ``esc.model``), ``dynamic``, ``time``,
     ``time_scale``, ``load_inertia`` (kg m^2, the fan's, added to J_M), and the
-    inputs ``U_BP``, ``I_BP`` (the pack's) and ``load_torque`` (N m, the fan's
+    inputs ``U_BP``, ``I_BP`` (the pack's; required) and ``load_torque`` (N m, the fan's
     Q_P; default 0: no load).  The motor owns the shaft speed ``omega``; a fan
     built after it reads it, and its torque is connected back with
     ``esc_motor.connect("load_torque", fan.Q_P)``.
@@ -33,7 +33,7 @@ class EscMotorData(ComponentData):
     """
 
     CONFIG = time_config(dynamic=True)
-    REQUIRED = ("esc", "motor")
+    REQUIRED = ("esc", "motor", "U_BP", "I_BP")
     CONFIG.declare("esc", ConfigValue(domain=instance_of(params.ESC), doc="ESC parameters"))
     CONFIG.declare("motor", ConfigValue(domain=instance_of(params.Motor), doc="motor parameters"))
     CONFIG.declare("model", ConfigValue(default=None, domain=In((None,) + params.ESC.MODELS),
@@ -57,8 +57,8 @@ class EscMotorData(ComponentData):
         omega_start = 0.5 * motor.omega_max
         I_M_start = 0.2 * motor.I_max
 
-        self.add_input("U_BP", self.config.U_BP, units=units.V, default=U_M_max, doc="pack voltage")
-        self.add_input("I_BP", self.config.I_BP, units=units.A, default=0.0, doc="pack current")
+        self.add_input("U_BP", self.config.U_BP, units=units.V, default=None, doc="pack voltage")
+        self.add_input("I_BP", self.config.I_BP, units=units.A, default=None, doc="pack current")
         self.add_input("load_torque", self.config.load_torque, units=units.N * units.m, default=0.0,
                        doc="load torque on the shaft (the fan's Q_P)")
 
