@@ -242,10 +242,11 @@ class ComponentData(BlockData):
                             doc=f"{state.doc}: ODE")
 
     def initialize_from(self, steady, names=None):
-        """Set this block's own Vars (those named in ``names``, default: every Var
-        whose name is in ``steady``) to the values of a steady-state Series at
-        every time point, clipped into their bounds; fixed Vars are left alone."""
-        for var in self.component_objects(pyo.Var, descend_into=False):
+        """Set the Vars of this block and its sub-blocks (those named in ``names``,
+        default: every Var whose name is a key of ``steady``, e.g. a Series from
+        ``emodel.steady_state``) to the steady values at every time point,
+        clipped into their bounds; fixed Vars are left alone."""
+        for var in self.component_objects(pyo.Var, descend_into=True):
             key = var.local_name
             if (names is None or key in names) and key in steady.index:
                 for data in var.values():

@@ -97,3 +97,14 @@ def test_unit_mismatch_names_the_port(ac):
     m.NS = pyo.Var(initialize=10)
     with pytest.raises(ValueError, match=r"airframe\.mass: the source is in dimensionless, expected kilogram"):
         m.airframe = Airframe(params=ac.airframe, env=ac.environment, mass=20.0 + m.NS)
+
+
+def test_initialize_from_the_steady_state_starts_at_the_solution(ac):
+    # the numpy steady state (MODEL.md s.9) is a solution of the block equations
+    m = _static_point(ac, "current")
+    s = steady_state(ac, NS=10, NP=6, h=100.0, V=20.0, Q_B=0.335)
+    m.airframe.initialize_from(s)
+    m.propulsion.initialize_from(s)
+    assert pyo.value(m.propulsion.pack.NS) == 10 and pyo.value(m.propulsion.cell.Q_B) == 0.335
+    for constraint in m.component_data_objects(pyo.Constraint, active=True):
+        assert abs(pyo.value(constraint.body) - pyo.value(constraint.upper)) < 1e-9, constraint.name
