@@ -119,6 +119,7 @@ class ComponentData(BlockData):
             raise ValueError(f"{self.name}: dynamic=True needs a time set (time=...)")
         self.scaling_factor = pyo.Suffix(direction=pyo.Suffix.EXPORT)
         self._input_units = {}
+        self._input_sources = {}
 
     # -- indexing ---------------------------------------------------------------
 
@@ -177,7 +178,10 @@ class ComponentData(BlockData):
         self._input_units[name] = units
         value = default if source is None else source
         self._check_units(name, value)
-        self.add_expression(name, lambda b, t: self._element(value, t, units, name),
+        # The rule reads the current source, so a port connected later keeps
+        # its source when pyomo.dae expands the time set (discretisation).
+        self._input_sources[name] = value
+        self.add_expression(name, lambda b, t: self._element(self._input_sources[name], t, units, name),
                             doc=doc, over_time=over_time)
         return getattr(self, name)
 
@@ -186,6 +190,7 @@ class ComponentData(BlockData):
         if name not in self._input_units:
             raise KeyError(f"{self.name} has no input {name!r}; inputs: {', '.join(self._input_units)}")
         self._check_units(name, source)
+        self._input_sources[name] = source
         port = getattr(self, name)
         for index in port:
             port[index].set_value(self._element(source, index, self._input_units[name], name))
