@@ -255,8 +255,8 @@ class Mission:
         best = (res, _snapshot(self.model), pyo.value(self.objective))
         iterations = res.solver.iterations
         if restarts is None:
-            restarts = EXCURSIONS_M if (self.esc_model == "current" and self._end_h == self._start[0]
-                                        if self._start and self._end_h is not None else False) else ()
+            level = self._start is not None and self._end_h == self._start[0]
+            restarts = EXCURSIONS_M if (self.esc_model == "current" and level) else ()
         for amplitude in restarts:
             self.initialize(excursion=amplitude)
             r2 = solver.solve(self.model, backend=backend, options=opts, tee=tee)
@@ -267,6 +267,25 @@ class Mission:
         res, snap, _ = best
         _restore(self.model, snap)
         return Result.from_solve(self, res, iterations, time.perf_counter() - t0)
+
+    # -- warm starts ------------------------------------------------------------
+    def _var_list(self):
+        if getattr(self, "_vars", None) is None:
+            self._vars = list(self.model.component_data_objects(pyo.Var, descend_into=True))
+        return self._vars
+
+    def values(self) -> np.ndarray:
+        """Every variable's value (model order): a warm start for a neighbouring design point."""
+        return np.array([np.nan if v.value is None else v.value for v in self._var_list()])
+
+    def load_values(self, values):
+        """Set every free variable from :meth:`values` of the same mission (fixed ones stay)."""
+        vars_ = self._var_list()
+        if len(values) != len(vars_):
+            raise ValueError(f"warm start has {len(values)} values, the mission has {len(vars_)} variables")
+        for v, value in zip(vars_, values):
+            if not v.fixed and np.isfinite(value):
+                v.set_value(float(value), skip_validation=True)
 
     # -- teaching ---------------------------------------------------------------
     def describe(self, file=None) -> str:

@@ -46,7 +46,8 @@ class Result:
 
     @classmethod
     def screened(cls, mission, reason, seconds):
-        return cls(mission, "infeasible", "screened: " + reason, 0, seconds, [reason], screened=True)
+        return cls(mission, "infeasible", "screened by the steady-flight check at t0, not solved", 0, seconds,
+                   [reason], screened=True)
 
     @property
     def ok(self) -> bool:
@@ -56,7 +57,8 @@ class Result:
     def _summary(self) -> dict:
         ms = self.mission
         m = ms.model
-        out = {"status": self.status, "objective": None, "NS": pyo.value(m.NS), "NP": pyo.value(m.NP)}
+        out = {"status": self.status, "objective": None, "NS": pyo.value(m.NS), "NP": pyo.value(m.NP),
+               **dict.fromkeys(("t_f", "x_f", "h_f", "Q_B_0", "Q_B_f", "soc_f", "E_Wh", "V_0", "CL_mean"))}
         if not self.screened:
             first, last = ms.first, ms.last
             ac = ms.aircraft

@@ -1,0 +1,5 @@
+import sys
+
+from emodel.cli import main
+
+sys.exit(main())

@@ -1,0 +1,264 @@
+"""Topology optimisation of a mission: relaxed design, integer pass, sweeps (MODEL.md s.10-11).
+
+This is where the generic machinery of emodel.topology meets the missions:
+a mission (a ready one by name, or a user's file) is built once per process
+and re-solved with NS and NP fixed (sweeps, enumeration), bounded (branch
+and bound nodes) or free (the relaxed design).  NS and NP are fixed Vars,
+i.e. parameters of the translated CasADi graph, so a new point costs no new
+translation.
+"""
+from __future__ import annotations
+
+import functools
+import importlib
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pyomo.environ as pyo
+
+from emodel.mission import diagnose
+from emodel.topology.bnb import NodeResult, branch_and_bound, enumerate_box
+from emodel.topology.sweep import sweep
+
+
+class MissionError(ValueError):
+    """An unknown mission name or a mission file that does not define build()."""
+
+
+def _mission_module(name_or_path):
+    text = str(name_or_path)
+    if text.endswith(".py") or "/" in text or Path(text).exists():
+        path = Path(text)
+        if not path.is_file():
+            raise MissionError(f"mission file not found: {text}")
+        spec = importlib.util.spec_from_file_location(f"emodel_user_mission_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    else:
+        import missions
+
+        if text not in missions.READY:
+            raise MissionError(f"unknown mission {text!r}; ready missions: {', '.join(missions.READY)} "
+                               "(or give a path to a mission .py file)")
+        module = importlib.import_module(f"missions.{text}")
+    if not callable(getattr(module, "build", None)):
+        raise MissionError(f"mission {text!r} defines no build(aircraft, *, NS, NP, nfe, esc_model, dynamic)")
+    return module
+
+
+def build_mission(name_or_path, aircraft, *, NS=None, NP=None, nfe=None, esc_model=None, dynamic=False):
+    """Build a ready mission (by name) or a user's mission file for ``aircraft``."""
+    module = _mission_module(name_or_path)
+    kw = {"NS": NS, "NP": NP, "esc_model": esc_model, "dynamic": dynamic}
+    if nfe is not None:
+        kw["nfe"] = nfe
+    return module.build(aircraft, **kw)
+
+
+def mission_sense(name_or_path, aircraft) -> str:
+    ms = build_mission(name_or_path, aircraft, nfe=4)
+    return "max" if ms.objective.sense == pyo.maximize else "min"
+
+
+def _load(aircraft):
+    import emodel
+
+    return aircraft if not isinstance(aircraft, (str, Path)) else emodel.load_aircraft(aircraft)
+
+
+# -- one design point, in whatever process runs it --------------------------------
+_MISSIONS: dict = {}
+
+
+def _cached_mission(mission, aircraft, nfe, esc_model):
+    key = (str(mission), str(aircraft), nfe, esc_model)
+    ms = _MISSIONS.get(key)
+    if ms is None:
+        ac = _load(aircraft)
+        d = ac.design
+        ms = _MISSIONS[key] = build_mission(mission, ac, NS=d.NS_min, NP=d.NP_min, nfe=nfe, esc_model=esc_model)
+    return ms
+
+
+def _summary_row(result) -> dict:
+    s = result.summary
+    row = {k: s.get(k) for k in ("objective", "t_f", "x_f", "Q_B_f", "soc_f", "E_Wh", "CL_mean", "iterations",
+                                 "solve_seconds")}
+    row["status"] = result.status
+    row["diagnosis"] = s.get("diagnosis", "")
+    return row
+
+
+def solve_fixed(ms, NS, NP, warm=None, *, backend="cyipopt"):
+    """Solve ``ms`` at the integer point (NS, NP); warm: values from a solved neighbour."""
+    ms.fix_topology(NS=NS, NP=NP)
+    if warm is not None:
+        ms.load_values(warm)
+        result = ms.solve(backend=backend, initialize=False, restarts=(), screen=False)
+        if result.ok:
+            return result
+    return ms.solve(backend=backend, screen=False)
+
+
+def solve_point(point, warm, *, mission, aircraft, nfe=None, esc_model=None, backend="cyipopt"):
+    """Sweep worker: one grid point -> a table row (module level, so it pickles)."""
+    ms = _cached_mission(mission, aircraft, nfe, esc_model)
+    result = solve_fixed(ms, point["NS"], point["NP"], warm, backend=backend)
+    row = _summary_row(result)
+    row["warm"] = ms.values() if result.ok else None
+    return row
+
+
+def screen_point(point, *, aircraft, h, Q_B, esc_model=None):
+    """The steady-flight screen of a grid point (None: may be feasible)."""
+    return diagnose.screen_point(_load(aircraft), point["NS"], point["NP"], h, Q_B, esc_model)
+
+
+def _start_state(mission, aircraft, nfe, esc_model):
+    ms = _cached_mission(mission, aircraft, nfe, esc_model)
+    return ms._start
+
+
+def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", esc_model=None, jobs=1,
+                  executor=None, out=None, warm_start=True, progress=True, plot=None, screen=True):
+    """Response surface over NS x NP: a DataFrame with one row per grid point."""
+    ac = _load(aircraft)
+    aircraft_key = aircraft if isinstance(aircraft, (str, Path)) else ac.name
+    if not isinstance(aircraft, (str, Path)):
+        raise TypeError("mission_sweep needs the aircraft as a name or a file path (workers load it themselves)")
+    fn = functools.partial(solve_point, mission=str(mission), aircraft=str(aircraft_key), nfe=nfe,
+                           esc_model=esc_model, backend=backend)
+    screen_fn = None
+    if screen:
+        h0, Q0 = _start_state(mission, aircraft, nfe, esc_model)
+        screen_fn = functools.partial(screen_point, aircraft=str(aircraft_key), h=h0, Q_B=Q0, esc_model=esc_model)
+    sense = mission_sense(mission, ac)
+    df = sweep(fn, {"NS": list(ns), "NP": list(np_)}, jobs=jobs, executor=executor, out=out, progress=progress,
+               warm_start=warm_start, screen=screen_fn, sense=sense)
+    if plot:
+        from emodel.topology.plots import plot_surface
+
+        plot_surface(df, optimum=sense, title=f"{mission}: objective over NS x NP",
+                     zlabel="objective", path=plot)
+    return df
+
+
+# -- relaxed and integer design -----------------------------------------------------
+def _node(result, ms) -> NodeResult:
+    if result.ok:
+        return NodeResult("optimal", float(result.summary["objective"]),
+                          {"NS": pyo.value(ms.NS), "NP": pyo.value(ms.NP)}, ms.values(), result.message)
+    status = "infeasible" if result.status == "infeasible" else "failed"
+    return NodeResult(status, math.nan, {}, None, result.message)
+
+
+def relaxed_design(ms, *, start=None, backend="cyipopt"):
+    """NS and NP free and continuous in the design box, solved with the trajectory."""
+    ms.free_topology()
+    if start is not None:
+        ms.NS.set_value(start[0])
+        ms.NP.set_value(start[1])
+    return ms.solve(backend=backend, screen=False)
+
+
+class _Problem:
+    """The relaxation and the fixed-integer solve of one mission, for branch and bound."""
+
+    def __init__(self, ms, backend):
+        self.ms, self.backend = ms, backend
+        self.h0, self.Q0 = ms._start
+
+    def relax(self, bounds, warm):
+        ms = self.ms
+        (lo_s, hi_s), (lo_p, hi_p) = bounds["NS"], bounds["NP"]
+        ms.free_topology()
+        ms.NS.setlb(lo_s)
+        ms.NS.setub(hi_s)
+        ms.NP.setlb(lo_p)
+        ms.NP.setub(hi_p)
+        try:
+            if warm is not None:
+                ms.load_values(warm)
+                ms.NS.set_value(min(max(pyo.value(ms.NS), lo_s), hi_s))
+                ms.NP.set_value(min(max(pyo.value(ms.NP), lo_p), hi_p))
+                result = ms.solve(backend=self.backend, initialize=False, restarts=(), screen=False)
+                if not result.ok:
+                    result = ms.solve(backend=self.backend, screen=False)
+            else:
+                ms.NS.set_value(0.5 * (lo_s + hi_s))
+                ms.NP.set_value(0.5 * (lo_p + hi_p))
+                result = ms.solve(backend=self.backend, screen=False)
+            return _node(result, ms)
+        finally:
+            d = ms.aircraft.design
+            ms.NS.setlb(d.NS_min)
+            ms.NS.setub(d.NS_max)
+            ms.NP.setlb(d.NP_min)
+            ms.NP.setub(d.NP_max)
+
+    def evaluate(self, point, warm):
+        result = solve_fixed(self.ms, point["NS"], point["NP"], warm, backend=self.backend)
+        return _node(result, self.ms)
+
+    def screen(self, point):
+        return diagnose.screen_point(self.ms.aircraft, point["NS"], point["NP"], self.h0, self.Q0, self.ms.esc_model)
+
+
+def integer_design(ms, *, backend="cyipopt", relaxed=None, progress=True, enumerate_all=False):
+    """Branch and bound (or enumeration) for integer NS, NP over the design box."""
+    problem = _Problem(ms, backend)
+    d = ms.aircraft.design
+    bounds = {"NS": (d.NS_min, d.NS_max), "NP": (d.NP_min, d.NP_max)}
+    sense = "max" if ms.objective.sense == pyo.maximize else "min"
+    if enumerate_all:
+        return enumerate_box(problem.evaluate, bounds, sense, screen=problem.screen, progress=progress)
+    return branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
+                            progress=progress)
+
+
+def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=None, progress=True, plot=None):
+    """The main job: relaxed optimum, integer optimum (gap, NLP solves) and a comparison table."""
+    from emodel.steady import design_topology
+
+    ac = _load(aircraft)
+    ms = build_mission(mission, ac, nfe=nfe, esc_model=esc_model)
+    try:
+        guess = design_topology(ac, mission=str(mission), esc_model=esc_model)
+        start = (float(guess["NS"]), float(guess["NP"]))
+    except (KeyError, ValueError):
+        start = None
+    relaxed = relaxed_design(ms, start=start, backend=backend)
+    relaxed_row = {"NS": pyo.value(ms.NS), "NP": pyo.value(ms.NP),
+                   "objective": relaxed.summary["objective"] if relaxed.ok else None, "status": relaxed.status}
+    bnb = integer_design(ms, backend=backend, progress=progress)
+    integer_row = {"NS": None, "NP": None, "objective": None, "gap": None, "nlp_solves": bnb.nlp_solves,
+                   "bound": None, "status": bnb.status}
+    integer_result = None
+    if bnb.point:
+        integer_row.update(NS=int(bnb.point["NS"]), NP=int(bnb.point["NP"]), objective=float(bnb.objective),
+                           gap=None if not np.isfinite(bnb.gap) else float(bnb.gap),
+                           bound=None if not np.isfinite(bnb.bound) else float(bnb.bound))
+        integer_result = solve_fixed(ms, integer_row["NS"], integer_row["NP"], bnb.best.warm if bnb.best else None,
+                                     backend=backend)
+    lines = [f"mission {mission} on {ac.name} ({ms.esc_model} ESC model)", "",
+             "|            | NS      | NP      | objective    | status |",
+             "|------------|---------|---------|--------------|--------|",
+             f"| relaxed    | {relaxed_row['NS']:7.3f} | {relaxed_row['NP']:7.3f} | "
+             f"{_fmt(relaxed_row['objective'])} | {relaxed.status} |"]
+    if integer_row["NS"] is not None:
+        lines.append(f"| integer    | {integer_row['NS']:7d} | {integer_row['NP']:7d} | {_fmt(integer_row['objective'])} | {bnb.status} |")
+        lines += ["", f"gap to the best bound {integer_row['gap']!s}, {bnb.nlp_solves} NLP solves "
+                  f"(enumeration of the box: {(d := ac.design).NS_max - d.NS_min + 1} x {d.NP_max - d.NP_min + 1} = "
+                  f"{(d.NS_max - d.NS_min + 1) * (d.NP_max - d.NP_min + 1)} points)"]
+    else:
+        lines.append("| integer    | -       | -       | -            | no feasible integer point |")
+    if plot and integer_result is not None:
+        integer_result.plot(plot, title=f"{mission}: integer optimum NS={integer_row['NS']}, NP={integer_row['NP']}")
+    return {"json": {"relaxed": relaxed_row, "integer": integer_row}, "report": "\n".join(lines),
+            "bnb": bnb, "relaxed": relaxed, "integer": integer_result}
+
+
+def _fmt(v):
+    return f"{v:12.6g}" if v is not None else "           -"
