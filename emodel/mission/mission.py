@@ -34,6 +34,9 @@ CONTINUITY = ("x", "h", "V", "gamma", "Q_B")
 # flight; the best local optimum is kept.
 EXCURSIONS_M = (300.0,)
 
+# IPOPT options of every mission solve (user options are laid over them).
+IPOPT_OPTIONS = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive"}
+
 
 class Mission:
     """A trajectory-optimisation problem over one or more phases."""
@@ -102,8 +105,8 @@ class Mission:
         ph.start("h").fix(float(h))
         ph.start("gamma").fix(0.0)
         ph.start("Q_B").fix(float(Q_B))
-        self.model.boundary.add(ph.derivative("V", "start") == 0)
-        self.model.boundary.add(ph.derivative("gamma", "start") == 0)
+        for q in self._steady_states():
+            self.model.boundary.add(ph.derivative(q, "start") == 0)
         self._start = (float(h), float(Q_B))
 
     def end_steady_level(self, *, h):
@@ -111,10 +114,15 @@ class Mission:
         ph = self.last
         ph.end("h").fix(float(h))
         ph.end("gamma").fix(0.0)
-        self.model.boundary.add(ph.derivative("V", "end") == 0)
-        self.model.boundary.add(ph.derivative("gamma", "end") == 0)
+        for q in self._steady_states():
+            self.model.boundary.add(ph.derivative(q, "end") == 0)
         self.model.boundary.add(ph.end("V") == self.first.start("V"))
         self._end_h = float(h)
+
+    def _steady_states(self):
+        """States whose rates vanish in steady flight: V, gamma and, in dynamic mode, the
+        filtered current, the rotor speed and the PI integrator (no transient at t0, tf)."""
+        return ("V", "gamma") + (("I_F", "omega", "speed_error_integral") if self.dynamic else ())
 
     def constrain(self, name, relation):
         """Add a named constraint (plain Pyomo relational expression)."""
@@ -248,8 +256,7 @@ class Mission:
                 return Result.screened(self, reason, time.perf_counter() - t0)
         if initialize:
             self.initialize()
-        opts = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive"}
-        opts.update(options or {})
+        opts = {**IPOPT_OPTIONS, **(options or {})}
         solver = pyo.SolverFactory("emodel_ipopt")
         res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
         best = (res, _snapshot(self.model), pyo.value(self.objective))

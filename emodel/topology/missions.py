@@ -19,7 +19,7 @@ import numpy as np
 import pyomo.environ as pyo
 
 from emodel.mission import diagnose
-from emodel.topology.bnb import NodeResult, branch_and_bound, enumerate_box
+from emodel.topology.bnb import NodeResult, _relative_gap, branch_and_bound, enumerate_box
 from emodel.topology.sweep import sweep
 
 
@@ -169,6 +169,31 @@ class _Problem:
     def __init__(self, ms, backend):
         self.ms, self.backend = ms, backend
         self.h0, self.Q0 = ms._start
+        self.evaluated: dict = {}
+        self.solves = 0  # evaluate() calls that ran IPOPT (cache misses)
+
+    def polish(self, point, objective, sense, box):
+        """1-opt integer local search around the incumbent.
+
+        Node bounds from a nonconvex NLP are only local, so branch and bound can
+        stop at an incumbent that an integer neighbour beats; move to the best
+        neighbour (NS +- 1, NP +- 1) while one improves.  Returns (point, objective).
+        """
+        better = (lambda a, b: a > b) if sense == "max" else (lambda a, b: a < b)
+        while True:
+            best = None
+            for dNS, dNP in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                cand = {"NS": point["NS"] + dNS, "NP": point["NP"] + dNP}
+                if not (box["NS"][0] <= cand["NS"] <= box["NS"][1] and box["NP"][0] <= cand["NP"] <= box["NP"][1]):
+                    continue
+                if self.screen(cand) is not None:
+                    continue
+                node = self.evaluate(cand)
+                if node.ok and better(node.objective, objective) and (best is None or better(node.objective, best[1])):
+                    best = (cand, node.objective)
+            if best is None:
+                return point, objective
+            point, objective = best
 
     def relax(self, bounds, warm):
         ms = self.ms
@@ -198,9 +223,20 @@ class _Problem:
             ms.NP.setlb(d.NP_min)
             ms.NP.setub(d.NP_max)
 
-    def evaluate(self, point, warm):
-        result = solve_fixed(self.ms, point["NS"], point["NP"], warm, backend=self.backend)
-        return _node(result, self.ms)
+    def evaluate(self, point, warm=None):
+        """Fixed-integer solve from the steady-state guess (and its second start).
+
+        Deliberately ignores ``warm``: on this nonconvex problem the local optimum
+        depends on the start, and a deterministic evaluation makes every method
+        (branch and bound, enumeration, sweeps without warm start) score a point alike.
+        """
+        key = (int(point["NS"]), int(point["NP"]))
+        cached = self.evaluated.get(key)
+        if cached is not None:
+            return cached
+        self.solves += 1
+        node = self.evaluated[key] = _node(solve_fixed(self.ms, key[0], key[1], None, backend=self.backend), self.ms)
+        return node
 
     def screen(self, point):
         return diagnose.screen_point(self.ms.aircraft, point["NS"], point["NP"], self.h0, self.Q0, self.ms.esc_model)
@@ -214,8 +250,21 @@ def integer_design(ms, *, backend="cyipopt", relaxed=None, progress=True, enumer
     sense = "max" if ms.objective.sense == pyo.maximize else "min"
     if enumerate_all:
         return enumerate_box(problem.evaluate, bounds, sense, screen=problem.screen, progress=progress)
-    return branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
-                            progress=progress)
+    result = branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
+                              progress=progress)
+    if result.point:
+        before = problem.solves
+        point, objective = problem.polish({k: int(v) for k, v in result.point.items()}, result.objective, sense, bounds)
+        result.polish_solves = problem.solves - before
+        if point != result.point:
+            result.point, result.objective = point, objective
+            result.best = problem.evaluated[(point["NS"], point["NP"])]
+            beats_bound = objective > result.bound if sense == "max" else objective < result.bound
+            if beats_bound:  # the local relaxation bound was not a bound (nonconvex NLP)
+                result.bound = objective
+            result.gap = _relative_gap(objective, result.bound)
+        result.nlp_solves += result.polish_solves
+    return result
 
 
 def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=None, progress=True, plot=None):
@@ -262,3 +311,35 @@ def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=N
 
 def _fmt(v):
     return f"{v:12.6g}" if v is not None else "           -"
+
+
+def bonmin_design(ms, *, options=None):
+    """Independent MINLP cross-check: CasADi's bundled Bonmin on the same translated graph.
+
+    NS and NP are free with ``discrete`` flags; every other variable is
+    continuous.  Returns (NS, NP, objective, return status).  Bonmin's B-BB is
+    also NLP-based, so on a nonconvex problem it is a local method too.
+    """
+    import casadi as ca
+
+    from emodel.solver import translated
+
+    ms.free_topology()
+    ms.initialize()
+    nlp = translated(ms.model)
+    flags = [v is ms.NS or v is ms.NP for v in nlp.x_vars]
+    if sum(flags) != 2:
+        raise RuntimeError("NS and NP must both be free decision variables for the Bonmin cross-check")
+    opts = {"discrete": flags, "print_time": False,
+            "bonmin": {"print_level": 0, "bb_log_level": 0, "nlp_log_level": 0, "algorithm": "B-BB",
+                       **(options or {})}}
+    solver = ca.nlpsol("emodel_bonmin", "bonmin", {"x": nlp.x_sym, "p": nlp.p_sym, "f": nlp.f_min, "g": nlp.g}, opts)
+    lbx, ubx = nlp.variable_bounds()
+    lbg, ubg = nlp.constraint_bounds()
+    p = nlp.parameter_values()
+    sol = solver(x0=nlp.initial_point(lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    x = np.asarray(sol["x"]).ravel()
+    nlp.load(x, p)
+    status = solver.stats().get("return_status", "unknown")
+    objective = float(sol["f"]) / (nlp.sense * nlp.obj_scale)
+    return round(pyo.value(ms.NS)), round(pyo.value(ms.NP)), objective, status
