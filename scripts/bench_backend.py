@@ -33,18 +33,16 @@ OPTS = {"tol": 1e-8, "max_iter": 500}
 
 
 def _rhs(V, gamma, CL, T):
+    """Point-mass dynamics (CasADi), the same equations as build_pyomo's ODEs."""
     q = 0.5 * RHO * V**2 * S
     L, D = q * CL, q * (CD0 + K * CL**2)
     return (
-        (T - D) / M - G * _sin(gamma),
-        (L - M * G * _cos(gamma)) / (M * V),
-        V * _cos(gamma),
-        V * _sin(gamma),
+        (T - D) / M - G * ca.sin(gamma),
+        (L - M * G * ca.cos(gamma)) / (M * V),
+        V * ca.cos(gamma),
+        V * ca.sin(gamma),
         T * V,
     )
-
-
-_sin = _cos = None
 
 
 def _guess(tau):
@@ -53,8 +51,6 @@ def _guess(tau):
 
 
 def build_pyomo(N):
-    global _sin, _cos
-    _sin, _cos = pyo.sin, pyo.cos
     m = pyo.ConcreteModel()
     m.tau = ContinuousSet(bounds=(0, 1))
     m.tf = pyo.Var(bounds=(1, 1000), initialize=60.0)
@@ -69,10 +65,22 @@ def build_pyomo(N):
     for s in states:
         setattr(m, "d" + s, DerivativeVar(getattr(m, s), wrt=m.tau))
 
+    # Lift and drag as named Expressions, the way emodel's components write
+    # derived quantities: translated once per node and shared by the ODEs.
+    m.q = pyo.Expression(m.tau, rule=lambda m, t: 0.5 * RHO * m.V[t] ** 2 * S)
+    m.L = pyo.Expression(m.tau, rule=lambda m, t: m.q[t] * m.CL[t])
+    m.D = pyo.Expression(m.tau, rule=lambda m, t: m.q[t] * (CD0 + K * m.CL[t] ** 2))
+    rhs = {
+        "V": lambda m, t: (m.T[t] - m.D[t]) / M - G * pyo.sin(m.gamma[t]),
+        "gamma": lambda m, t: (m.L[t] - M * G * pyo.cos(m.gamma[t])) / (M * m.V[t]),
+        "x": lambda m, t: m.V[t] * pyo.cos(m.gamma[t]),
+        "h": lambda m, t: m.V[t] * pyo.sin(m.gamma[t]),
+        "E": lambda m, t: m.T[t] * m.V[t],
+    }
+
     def ode(i):
         def rule(m, t):
-            f = _rhs(m.V[t], m.gamma[t], m.CL[t], m.T[t])
-            return getattr(m, "d" + states[i])[t] == m.tf * f[i]
+            return getattr(m, "d" + states[i])[t] == m.tf * rhs[states[i]](m, t)
         return rule
 
     for i, s in enumerate(states):
@@ -95,8 +103,6 @@ def build_pyomo(N):
 
 def build_native(N):
     """The same NLP written by hand: states at N+1 nodes, trapezoid defects."""
-    global _sin, _cos
-    _sin, _cos = ca.sin, ca.cos
     tau = np.linspace(0, 1, N + 1)
     X = ca.SX.sym("X", 5, N + 1)
     U = ca.SX.sym("U", 2, N + 1)

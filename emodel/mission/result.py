@@ -33,7 +33,21 @@ class Result:
         self.diagnosis = list(diagnosis)
         self.screened = screened
         self.summary = self._summary()
-        self.trajectory = self._trajectory() if not screened else pd.DataFrame()
+        self._values = mission.values()
+        self._table = pd.DataFrame() if screened else None
+
+    @property
+    def trajectory(self) -> pd.DataFrame:
+        """The time histories, built on first access (sweeps never pay for it).
+
+        Built from the values this result was solved to: if the mission was
+        solved again since, those values are written back into the model first.
+        """
+        if self._table is None:
+            if not np.array_equal(self.mission.values(), self._values, equal_nan=True):
+                self.mission.load_values(self._values)
+            self._table = self._trajectory()
+        return self._table
 
     @classmethod
     def from_solve(cls, mission, res, iterations, seconds):
@@ -74,9 +88,7 @@ class Result:
                 E_Wh=sum(pyo.value(p.energy_Wh) for p in ms.phases) * 1.0,
                 V_0=pyo.value(first.start("V")),
             )
-            cls_ = [pyo.value(p.quantity("CL")[t]) for p in ms.phases for t in p.tau]
             out["CL_mean"] = self._time_mean("CL")
-            out["CL_nodes_mean"] = float(np.mean(cls_))
         out["iterations"] = self.iterations
         out["solve_seconds"] = self.solve_seconds
         out["message"] = self.message

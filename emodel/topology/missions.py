@@ -318,20 +318,29 @@ def bonmin_design(ms, *, options=None):
 
     NS and NP are free with ``discrete`` flags; every other variable is
     continuous.  Returns (NS, NP, objective, return status).  Bonmin's B-BB is
-    also NLP-based, so on a nonconvex problem it is a local method too.
+    also NLP-based, so on a nonconvex problem it is a local method too; by
+    default it re-solves the root from 5 and every node from 2 random points
+    (``num_resolve_at_root``/``num_resolve_at_node``), without which it stops
+    at the relaxation's local optimum on task 1 (measured: 10 x 16 instead of
+    the enumeration optimum 12 x 16).
     """
     import casadi as ca
 
     from emodel.solver import translated
 
-    ms.free_topology()
-    ms.initialize()
+    relaxed = relaxed_design(ms)          # start Bonmin from the relaxed optimum
+    if not relaxed.ok:
+        raise RuntimeError(f"the relaxed design did not solve ({relaxed.status}); no start for Bonmin")
+    # Bonmin's integrality applies to the solver's variable, so NS and NP must be unscaled.
+    ms.model.scaling_factor[ms.NS] = 1.0
+    ms.model.scaling_factor[ms.NP] = 1.0
     nlp = translated(ms.model)
     flags = [v is ms.NS or v is ms.NP for v in nlp.x_vars]
     if sum(flags) != 2:
         raise RuntimeError("NS and NP must both be free decision variables for the Bonmin cross-check")
     opts = {"discrete": flags, "print_time": False,
-            "bonmin": {"print_level": 0, "bb_log_level": 0, "nlp_log_level": 0, "algorithm": "B-BB",
+            "bonmin": {"bb_log_level": 0, "nlp_log_level": 0, "algorithm": "B-BB",
+                       "nlp_failure_behavior": "fathom", "num_resolve_at_root": 5, "num_resolve_at_node": 2,
                        **(options or {})}}
     solver = ca.nlpsol("emodel_bonmin", "bonmin", {"x": nlp.x_sym, "p": nlp.p_sym, "f": nlp.f_min, "g": nlp.g}, opts)
     lbx, ubx = nlp.variable_bounds()

@@ -1,0 +1,94 @@
+"""Integer topology for the bwb6 missions: branch and bound vs enumeration vs Bonmin; mission sweeps."""
+import dataclasses
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+import emodel
+from emodel.topology.missions import bonmin_design, build_mission, integer_design, mission_sweep
+
+AC = emodel.load_aircraft("bwb6")
+
+
+def boxed(NS, NP):
+    """bwb6 with a smaller design box (NS and NP inclusive ranges)."""
+    return dataclasses.replace(AC, design=dataclasses.replace(AC.design, NS_min=NS[0], NS_max=NS[1],
+                                                               NP_min=NP[0], NP_max=NP[1]))
+
+
+def _three_ways(mission, ac, **kw):
+    enum = integer_design(build_mission(mission, ac, **kw), enumerate_all=True, progress=False)
+    bnb = integer_design(build_mission(mission, ac, **kw), progress=False)
+    bon = bonmin_design(build_mission(mission, ac, **kw))
+    return enum, bnb, bon
+
+
+def test_power_esc_optimum_is_the_largest_pack():
+    """MODEL.md s.4: with the ideal-converter ESC range depends on NS NP alone and the optimum
+    runs to the largest pack in the box; all three methods must say so."""
+    ac = boxed((13, 16), (13, 16))
+    enum, bnb, bon = _three_ways("max_range", ac, nfe=30, esc_model="power")
+    assert enum.point == {"NS": 16, "NP": 16}
+    assert bnb.point == enum.point
+    assert bon[:2] == (16, 16)
+    assert bnb.objective == pytest.approx(enum.objective, rel=1e-6)  # IPOPT tol 1e-8; relaxed bounds pushed by 1e-8
+    assert bon[2] == pytest.approx(enum.objective, rel=1e-6)
+    assert bnb.nlp_solves < enum.nlp_solves
+
+
+def test_current_esc_integer_optimum_agrees_with_enumeration_and_bonmin():
+    ac = boxed((9, 13), (13, 16))
+    enum, bnb, bon = _three_ways("max_range", ac, nfe=30)
+    assert bnb.point == enum.point
+    assert bnb.objective == pytest.approx(enum.objective, rel=1e-6)  # IPOPT tol 1e-8; relaxed bounds pushed by 1e-8
+    assert bon[:2] == (enum.point["NS"], enum.point["NP"])
+    assert bon[2] == pytest.approx(enum.objective, rel=1e-6)
+    assert bnb.nlp_solves <= 0.6 * enum.nlp_solves   # 20-point box; the full box is in the slow test
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mission", ["max_range", "min_capacity", "climb"])
+def test_full_box_bnb_matches_enumeration_with_a_quarter_of_the_solves(mission):
+    enum, bnb, bon = _three_ways(mission, AC)
+    assert bnb.point == enum.point
+    assert bnb.objective == pytest.approx(enum.objective, rel=1e-6)  # IPOPT tol 1e-8; relaxed bounds pushed by 1e-8
+    assert bon[:2] == (enum.point["NS"], enum.point["NP"])
+    assert bnb.nlp_solves <= 0.25 * enum.nlp_solves
+
+
+def test_mission_sweep_resumes_and_marks_screened_points(tmp_path):
+    out = tmp_path / "surface.csv"
+    df = mission_sweep("climb", "bwb6", ns=[3, 10], np_=[2, 6], nfe=20, jobs=2, out=out, progress=False)
+    assert len(df) == 4
+    by = {(r.NS, r.NP): r for r in df.itertuples()}
+    assert by[(3, 2)].status.startswith("screened: no steady level flight")   # too few cells (MODEL.md s.6)
+    assert by[(10, 6)].status == "optimal"
+    again = mission_sweep("climb", "bwb6", ns=[3, 10], np_=[2, 6, 7], nfe=20, jobs=1, out=out, progress=False)
+    assert len(again) == 6
+    assert len(pd.read_csv(out)) == 6                       # 2 new rows appended, nothing recomputed
+    assert again.set_index(["NS", "NP"]).loc[(10, 6), "objective"] == pytest.approx(by[(10, 6)].objective)
+
+
+def test_mission_sweep_on_a_dask_cluster():
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            df = mission_sweep("max_range", "bwb6", ns=[10], np_=[6, 7], nfe=20, executor=client.get_executor(),
+                               progress=False)
+    local = mission_sweep("max_range", "bwb6", ns=[10], np_=[6, 7], nfe=20, jobs=1, progress=False)
+    assert list(df["status"]) == ["optimal", "optimal"]
+    assert list(df["objective"]) == pytest.approx(list(local["objective"]), rel=1e-9)
+
+
+def test_cli_design_json():
+    proc = subprocess.run([sys.executable, "-m", "emodel", "design", "--mission", "climb", "--nfe", "20", "--json",
+                           "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert set(out) == {"relaxed", "integer"}
+    assert {"NS", "NP", "objective"} <= set(out["relaxed"])
+    assert {"NS", "NP", "objective", "gap", "nlp_solves"} <= set(out["integer"])
+    assert isinstance(out["integer"]["NS"], int) and out["integer"]["nlp_solves"] > 0
