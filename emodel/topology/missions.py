@@ -146,10 +146,11 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", es
 
 
 # -- relaxed and integer design -----------------------------------------------------
-def _node(result, ms) -> NodeResult:
+def _node(result, problem) -> NodeResult:
     if result.ok:
         return NodeResult("optimal", float(result.summary["objective"]),
-                          {"NS": pyo.value(ms.NS), "NP": pyo.value(ms.NP)}, ms.values(), result.message)
+                          {name: pyo.value(v) for name, v in problem.variables.items()}, problem.ms.values(),
+                          result.message)
     status = "infeasible" if result.status == "infeasible" else "failed"
     return NodeResult(status, math.nan, {}, None, result.message)
 
@@ -163,65 +164,86 @@ def relaxed_design(ms, *, start=None, backend="cyipopt"):
     return ms.solve(backend=backend, screen=False)
 
 
+def integer_variables(ms) -> dict:
+    """NS, NP and every other free Var of the mission whose domain is Integers/Binary, by name."""
+    out = {"NS": ms.NS, "NP": ms.NP}
+    for v in ms.model.component_data_objects(pyo.Var, descend_into=True):
+        if v.is_integer() and not v.fixed and v is not ms.NS and v is not ms.NP:
+            if v.lb is None or v.ub is None:
+                raise ValueError(f"integer variable {v.name!r} needs finite bounds for the integer pass")
+            out[v.name] = v
+    return out
+
+
 class _Problem:
-    """The relaxation and the fixed-integer solve of one mission, for branch and bound."""
+    """The relaxation and the fixed-integer solve of one mission, for branch and bound.
+
+    The integer variables are NS, NP and any Var of the mission a user declared
+    over the Integers (``integer_variables``); the NLP solves treat them as
+    continuous inside the node's box.
+    """
 
     def __init__(self, ms, backend):
         self.ms, self.backend = ms, backend
         self.h0, self.Q0 = ms._start
+        self.variables = integer_variables(ms)
+        self.box = {name: (int(math.ceil(v.lb - 1e-9)), int(math.floor(v.ub + 1e-9)))
+                    for name, v in self.variables.items()}
         self.evaluated: dict = {}
         self.solves = 0  # evaluate() calls that ran IPOPT (cache misses)
 
-    def polish(self, point, objective, sense, box):
+    def polish(self, point, objective, sense):
         """1-opt integer local search around the incumbent.
 
         Node bounds from a nonconvex NLP are only local, so branch and bound can
         stop at an incumbent that an integer neighbour beats; move to the best
-        neighbour (NS +- 1, NP +- 1) while one improves.  Returns (point, objective).
+        neighbour (one variable +- 1) while one improves.  Returns (point, objective).
         """
         better = (lambda a, b: a > b) if sense == "max" else (lambda a, b: a < b)
         while True:
             best = None
-            for dNS, dNP in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-                cand = {"NS": point["NS"] + dNS, "NP": point["NP"] + dNP}
-                if not (box["NS"][0] <= cand["NS"] <= box["NS"][1] and box["NP"][0] <= cand["NP"] <= box["NP"][1]):
-                    continue
-                if self.screen(cand) is not None:
-                    continue
-                node = self.evaluate(cand)
-                if node.ok and better(node.objective, objective) and (best is None or better(node.objective, best[1])):
-                    best = (cand, node.objective)
+            for name in point:
+                for step in (1, -1):
+                    cand = dict(point)
+                    cand[name] += step
+                    lo, hi = self.box[name]
+                    if not lo <= cand[name] <= hi or self.screen(cand) is not None:
+                        continue
+                    node = self.evaluate(cand)
+                    if node.ok and better(node.objective, objective) and (best is None or better(node.objective, best[1])):
+                        best = (cand, node.objective)
             if best is None:
                 return point, objective
             point, objective = best
 
+    def _set_box(self, bounds):
+        for name, v in self.variables.items():
+            v.unfix()
+            lo, hi = bounds[name]
+            v.setlb(lo)
+            v.setub(hi)
+            v.set_value(min(max(v.value if v.value is not None else lo, lo), hi))
+
     def relax(self, bounds, warm):
-        ms = self.ms
-        (lo_s, hi_s), (lo_p, hi_p) = bounds["NS"], bounds["NP"]
-        ms.free_topology()
-        ms.NS.setlb(lo_s)
-        ms.NS.setub(hi_s)
-        ms.NP.setlb(lo_p)
-        ms.NP.setub(hi_p)
+        saved = {name: v.bounds for name, v in self.variables.items()}
         try:
+            self._set_box(bounds)
+            ms = self.ms
             if warm is not None:
                 ms.load_values(warm)
-                ms.NS.set_value(min(max(pyo.value(ms.NS), lo_s), hi_s))
-                ms.NP.set_value(min(max(pyo.value(ms.NP), lo_p), hi_p))
+                self._set_box(bounds)  # clip the warm values into this node's box
                 result = ms.solve(backend=self.backend, initialize=False, restarts=(), screen=False)
                 if not result.ok:
                     result = ms.solve(backend=self.backend, screen=False)
             else:
-                ms.NS.set_value(0.5 * (lo_s + hi_s))
-                ms.NP.set_value(0.5 * (lo_p + hi_p))
+                for name, v in self.variables.items():
+                    v.set_value(0.5 * sum(bounds[name]))
                 result = ms.solve(backend=self.backend, screen=False)
-            return _node(result, ms)
+            return _node(result, self)
         finally:
-            d = ms.aircraft.design
-            ms.NS.setlb(d.NS_min)
-            ms.NS.setub(d.NS_max)
-            ms.NP.setlb(d.NP_min)
-            ms.NP.setub(d.NP_max)
+            for name, v in self.variables.items():
+                v.setlb(saved[name][0])
+                v.setub(saved[name][1])
 
     def evaluate(self, point, warm=None):
         """Fixed-integer solve from the steady-state guess (and its second start).
@@ -230,35 +252,39 @@ class _Problem:
         depends on the start, and a deterministic evaluation makes every method
         (branch and bound, enumeration, sweeps without warm start) score a point alike.
         """
-        key = (int(point["NS"]), int(point["NP"]))
+        key = tuple(int(point[name]) for name in self.variables)
         cached = self.evaluated.get(key)
         if cached is not None:
             return cached
         self.solves += 1
-        node = self.evaluated[key] = _node(solve_fixed(self.ms, key[0], key[1], None, backend=self.backend), self.ms)
+        for name, v in self.variables.items():
+            if name not in ("NS", "NP"):
+                v.fix(int(point[name]))
+        result = solve_fixed(self.ms, key[0], key[1], None, backend=self.backend)
+        node = self.evaluated[key] = _node(result, self)
         return node
 
     def screen(self, point):
         return diagnose.screen_point(self.ms.aircraft, point["NS"], point["NP"], self.h0, self.Q0, self.ms.esc_model)
 
 
-def integer_design(ms, *, backend="cyipopt", relaxed=None, progress=True, enumerate_all=False):
-    """Branch and bound (or enumeration) for integer NS, NP over the design box."""
+def integer_design(ms, *, backend="cyipopt", progress=True, enumerate_all=False):
+    """Branch and bound (or enumeration) for integer NS, NP (and any user integer Var) over their box."""
     problem = _Problem(ms, backend)
-    d = ms.aircraft.design
-    bounds = {"NS": (d.NS_min, d.NS_max), "NP": (d.NP_min, d.NP_max)}
+    bounds = dict(problem.box)
     sense = "max" if ms.objective.sense == pyo.maximize else "min"
     if enumerate_all:
         return enumerate_box(problem.evaluate, bounds, sense, screen=problem.screen, progress=progress)
     result = branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
                               progress=progress)
+    result.polish_solves = 0
     if result.point:
         before = problem.solves
-        point, objective = problem.polish({k: int(v) for k, v in result.point.items()}, result.objective, sense, bounds)
+        point, objective = problem.polish({k: int(v) for k, v in result.point.items()}, result.objective, sense)
         result.polish_solves = problem.solves - before
         if point != result.point:
             result.point, result.objective = point, objective
-            result.best = problem.evaluated[(point["NS"], point["NP"])]
+            result.best = problem.evaluated[tuple(point[name] for name in problem.variables)]
             beats_bound = objective > result.bound if sense == "max" else objective < result.bound
             if beats_bound:  # the local relaxation bound was not a bound (nonconvex NLP)
                 result.bound = objective

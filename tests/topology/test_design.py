@@ -92,3 +92,20 @@ def test_cli_design_json():
     assert {"NS", "NP", "objective"} <= set(out["relaxed"])
     assert {"NS", "NP", "objective", "gap", "nlp_solves"} <= set(out["integer"])
     assert isinstance(out["integer"]["NS"], int) and out["integer"]["nlp_solves"] > 0
+
+
+def test_user_integer_variable_joins_the_integer_pass():
+    """A user's own Integer Var is branched on with NS and NP.  Here k enters the objective
+    only through a separable penalty 1e-3 (k - 1.6)^2, so its integer optimum is k = 2
+    (closed form) and the topology is that of the same box without it."""
+    import pyomo.environ as pyo
+
+    ac = boxed((9, 11), (14, 16))
+    plain = integer_design(build_mission("climb", ac, nfe=20), progress=False)
+    ms = build_mission("climb", ac, nfe=20)
+    ms.model.k = pyo.Var(domain=pyo.Integers, bounds=(0, 3), initialize=0)
+    ms.minimize(ms.objective.expr + 1e-3 * (ms.model.k - 1.6) ** 2)
+    res = integer_design(ms, progress=False)
+    assert res.point["k"] == 2
+    assert (res.point["NS"], res.point["NP"]) == (plain.point["NS"], plain.point["NP"])
+    assert res.objective == pytest.approx(plain.objective + 1e-3 * 0.4**2, rel=1e-6)
