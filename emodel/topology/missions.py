@@ -308,6 +308,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=N
     relaxed_row = {"NS": pyo.value(ms.NS), "NP": pyo.value(ms.NP),
                    "objective": relaxed.summary["objective"] if relaxed.ok else None, "status": relaxed.status}
     bnb = integer_design(ms, backend=backend, progress=progress)
+    sense = "max" if ms.objective.sense == pyo.maximize else "min"
     integer_row = {"NS": None, "NP": None, "objective": None, "gap": None, "nlp_solves": bnb.nlp_solves,
                    "bound": None, "status": bnb.status}
     integer_result = None
@@ -323,10 +324,18 @@ def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=N
              f"| relaxed    | {relaxed_row['NS']:7.3f} | {relaxed_row['NP']:7.3f} | "
              f"{_fmt(relaxed_row['objective'])} | {relaxed.status} |"]
     if integer_row["NS"] is not None:
+        d = ac.design
+        n_box = (d.NS_max - d.NS_min + 1) * (d.NP_max - d.NP_min + 1)
         lines.append(f"| integer    | {integer_row['NS']:7d} | {integer_row['NP']:7d} | {_fmt(integer_row['objective'])} | {bnb.status} |")
-        lines += ["", f"gap to the best bound {integer_row['gap']!s}, {bnb.nlp_solves} NLP solves "
-                  f"(enumeration of the box: {(d := ac.design).NS_max - d.NS_min + 1} x {d.NP_max - d.NP_min + 1} = "
-                  f"{(d.NS_max - d.NS_min + 1) * (d.NP_max - d.NP_min + 1)} points)"]
+        gap = integer_row["gap"]
+        lines += ["", f"gap to the best node bound: {'n/a' if gap is None else f'{100 * gap:.3g} %'}; "
+                  f"{bnb.nlp_solves} NLP solves ({bnb.polish_solves} of them in the integer polish) "
+                  f"against {n_box} points in the box"]
+        if relaxed_row["objective"] is not None and (
+                (integer_row["objective"] > relaxed_row["objective"]) == (sense == "max")
+                and integer_row["objective"] != relaxed_row["objective"]):
+            lines.append("note: the integer optimum beats the relaxed one: the trajectory NLP is nonconvex and the "
+                         "relaxed solve found a local optimum (node bounds are local too; see README, Limits)")
     else:
         lines.append("| integer    | -       | -       | -            | no feasible integer point |")
     if plot and integer_result is not None:
