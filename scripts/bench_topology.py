@@ -29,11 +29,11 @@ NP = range(1, 17)
 def counts(df):
     status = df["status"].astype(str)
     return (int((status == "optimal").sum()), int(status.str.startswith("screened").sum()),
-            int((status == "infeasible").sum()), int((~status.isin(["optimal", "infeasible"]) & ~status.str.startswith("screened")).sum()))
+            int((status == "infeasible").sum()), int(status.str.startswith("failed").sum()))
 
 
 def sweeps(backends):
-    print("| task | backend | jobs | warm start | wall s | speed-up (jobs 2 / jobs 1) | optimal | screened | infeasible (solved) | other |")
+    print("| task | backend | jobs | warm start | wall s | speed-up (jobs 2 / jobs 1) | optimal | screened | infeasible (solved) | failed |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for mission in ("max_range", "climb"):
         for backend in backends:

@@ -86,7 +86,8 @@ def _summary_row(result) -> dict:
     s = result.summary
     row = {k: s.get(k) for k in ("objective", "t_f", "x_f", "Q_B_f", "soc_f", "E_Wh", "CL_mean", "iterations",
                                  "solve_seconds")}
-    row["status"] = result.status
+    # optimal | infeasible (binding limits in 'diagnosis') | failed (<IPOPT outcome>)
+    row["status"] = result.status if result.status in ("optimal", "infeasible") else f"failed ({result.status})"
     row["diagnosis"] = s.get("diagnosis", "")
     return row
 
