@@ -165,7 +165,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[50, 200, 800])
     args = ap.parse_args(argv)
-    print("| N | variant | Pyomo build+discretise s | translate s | derivatives s | IPOPT s | total solve() s | iters | objective | rel. diff to (c) | total / (c) |")
+    print("| N | variant | Pyomo build+discretise s | translate s (c: native SX build) | derivatives / nlpsol build s | IPOPT s | "
+          "total s: (a), (b) whole solve(); (c) nlpsol build + solve | iters | objective | rel. diff to (c) | total / (c) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for N in args.sizes:
         row = run(N)
