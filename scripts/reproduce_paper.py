@@ -54,9 +54,9 @@ def feasible(df):
     return df[(df.status == "optimal") & np.isfinite(df.objective.astype(float))]
 
 
-def elasticity(df, column, axis):
-    """Mean |d ln z / d ln axis| over neighbouring feasible grid points along ``axis``
-    ('NS' or 'NP'; neighbours: consecutive grid values with the other index equal).
+def elasticity(df, column, axis, statistic=np.nanmean):
+    """Mean (or ``statistic``) of |d ln z / d ln axis| over neighbouring feasible grid points
+    along ``axis`` ('NS' or 'NP'; neighbours: consecutive grid values, the other index equal).
 
     Log-log so that the NS and NP measures are comparable though the axes have different
     ranges and steps: 1 means z proportional to the axis value, 0 means insensitive.
@@ -66,7 +66,7 @@ def elasticity(df, column, axis):
     values = table.to_numpy(float)
     steps = np.log(table.columns.to_numpy(float))
     slopes = np.diff(np.log(np.abs(values)), axis=1) / np.diff(steps)
-    return float(np.nanmean(np.abs(slopes)))
+    return float(statistic(np.abs(slopes)))
 
 
 def argbest_per_np(df, column, sense):
@@ -244,8 +244,9 @@ def main():
 
     # -- the paper's findings (s.11) --------------------------------------------------------
     run.log("\n## Findings: measures\n")
-    run.log("Elasticity: mean |d ln z / d ln NS| (or NP) over neighbouring feasible grid points.\n")
-    run.log("| quantity | ESC | elasticity NS | elasticity NP | more sensitive to |")
+    run.log("Elasticity: mean (median) of |d ln z / d ln NS| (or NP) over neighbouring feasible grid "
+            "points.\n")
+    run.log("| quantity | ESC | elasticity NS | elasticity NP | more sensitive to (mean, median) |")
     run.log("|---|---|---|---|---|")
     measures = [("steady range", lambda e: steady[e], "objective"),
                 ("task 1 range x_f", lambda e: sweeps["max_range", e], "x_f"),
@@ -257,7 +258,9 @@ def main():
     for name, frame, column in measures:
         for esc in ESC_MODELS:
             e_ns, e_np = elasticity(frame(esc), column, "NS"), elasticity(frame(esc), column, "NP")
-            run.log(f"| {name} | {esc} | {e_ns:.3f} | {e_np:.3f} | {'NP' if e_np > e_ns else 'NS'} |")
+            m_ns, m_np = (elasticity(frame(esc), column, axis, np.nanmedian) for axis in ("NS", "NP"))
+            run.log(f"| {name} | {esc} | {e_ns:.3f} ({m_ns:.3f}) | {e_np:.3f} ({m_np:.3f}) "
+                    f"| {'NP' if e_np > e_ns else 'NS'}, {'NP' if m_np > m_ns else 'NS'} |")
 
     run.log("\n### Range-optimal NS per NP versus the voltage boundary\n")
     run.log("Boundary: smallest NS with a feasible steady level flight at h0, Q_B0 (emodel.steady_state).\n")
