@@ -38,7 +38,9 @@ def plot_trajectories(results, path=None, *, labels=None, title=None):
             ax.grid(True, alpha=0.3)
     for ax in axes[-2:]:
         ax.set_xlabel("time t [s]")
-    axes[0].legend(fontsize=8)
+    handles, names = axes[0].get_legend_handles_labels()
+    if handles:  # below the panels, where it hides no curve
+        fig.legend(handles, names, loc="outside lower center", ncol=min(len(names), 4), fontsize=9)
     if title:
         fig.suptitle(title)
     if path is not None:

@@ -68,12 +68,17 @@ def _load(aircraft):
     return aircraft if not isinstance(aircraft, (str, Path)) else emodel.load_aircraft(aircraft)
 
 
+def _aircraft_key(aircraft) -> str:
+    """A key that is the same in every process: the name/path, or the parameter set's repr."""
+    return str(aircraft) if isinstance(aircraft, (str, Path)) else repr(aircraft)
+
+
 # -- one design point, in whatever process runs it --------------------------------
 _MISSIONS: dict = {}
 
 
 def _cached_mission(mission, aircraft, nfe, esc_model):
-    key = (str(mission), str(aircraft), nfe, esc_model)
+    key = (str(mission), _aircraft_key(aircraft), nfe, esc_model)
     ms = _MISSIONS.get(key)
     if ms is None:
         ac = _load(aircraft)
@@ -124,17 +129,20 @@ def _start_state(mission, aircraft, nfe, esc_model):
 
 def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", esc_model=None, jobs=1,
                   executor=None, out=None, warm_start=True, progress=True, plot=None, screen=True):
-    """Response surface over NS x NP: a DataFrame with one row per grid point."""
+    """Response surface over NS x NP: a DataFrame with one row per grid point.
+
+    ``aircraft``: a bundled name, a TOML path or an ``Aircraft`` (e.g. a
+    ``dataclasses.replace`` of one, for parameter studies).
+    """
     ac = _load(aircraft)
-    aircraft_key = aircraft if isinstance(aircraft, (str, Path)) else ac.name
-    if not isinstance(aircraft, (str, Path)):
-        raise TypeError("mission_sweep needs the aircraft as a name or a file path (workers load it themselves)")
-    fn = functools.partial(solve_point, mission=str(mission), aircraft=str(aircraft_key), nfe=nfe,
+    # a name or path is loaded by each worker; an Aircraft object (a frozen dataclass) is pickled to it
+    shipped = str(aircraft) if isinstance(aircraft, (str, Path)) else ac
+    fn = functools.partial(solve_point, mission=str(mission), aircraft=shipped, nfe=nfe,
                            esc_model=esc_model, backend=backend)
     screen_fn = None
     if screen:
         h0, Q0 = _start_state(mission, aircraft, nfe, esc_model)
-        screen_fn = functools.partial(screen_point, aircraft=str(aircraft_key), h=h0, Q_B=Q0, esc_model=esc_model)
+        screen_fn = functools.partial(screen_point, aircraft=shipped, h=h0, Q_B=Q0, esc_model=esc_model)
     sense = mission_sense(mission, ac)
     df = sweep(fn, {"NS": list(ns), "NP": list(np_)}, jobs=jobs, executor=executor, out=out, progress=progress,
                warm_start=warm_start, screen=screen_fn, sense=sense)
@@ -279,6 +287,7 @@ def integer_design(ms, *, backend="cyipopt", progress=True, enumerate_all=False)
     result = branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
                               progress=progress)
     result.polish_solves = 0
+    result.bound_certified = True
     if result.point:
         before = problem.solves
         point, objective = problem.polish({k: int(v) for k, v in result.point.items()}, result.objective, sense)
@@ -287,9 +296,10 @@ def integer_design(ms, *, backend="cyipopt", progress=True, enumerate_all=False)
             result.point, result.objective = point, objective
             result.best = problem.evaluated[tuple(point[name] for name in problem.variables)]
             beats_bound = objective > result.bound if sense == "max" else objective < result.bound
-            if beats_bound:  # the local relaxation bound was not a bound (nonconvex NLP)
-                result.bound = objective
-            result.gap = _relative_gap(objective, result.bound)
+            # a point better than the best node bound shows the local NLP bounds were not
+            # bounds (nonconvex NLP): then no gap is certified
+            result.gap = math.nan if beats_bound else _relative_gap(objective, result.bound)
+            result.bound_certified = not beats_bound
         result.nlp_solves += result.polish_solves
     return result
 
@@ -329,7 +339,9 @@ def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=N
         n_box = (d.NS_max - d.NS_min + 1) * (d.NP_max - d.NP_min + 1)
         lines.append(f"| integer    | {integer_row['NS']:7d} | {integer_row['NP']:7d} | {_fmt(integer_row['objective'])} | {bnb.status} |")
         gap = integer_row["gap"]
-        lines += ["", f"gap to the best node bound: {'n/a' if gap is None else f'{100 * gap:.3g} %'}; "
+        gap_text = (f"{100 * gap:.3g} % (w.r.t. local NLP node bounds)" if gap is not None else
+                    "not certified (the integer polish beat the best node bound: the NLP bounds are local)")
+        lines += ["", f"gap to the best node bound: {gap_text}; "
                   f"{bnb.nlp_solves} NLP solves ({bnb.polish_solves} of them in the integer polish) "
                   f"against {n_box} points in the box"]
         if relaxed_row["objective"] is not None and (

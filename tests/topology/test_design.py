@@ -109,3 +109,16 @@ def test_user_integer_variable_joins_the_integer_pass():
     assert res.point["k"] == 2
     assert (res.point["NS"], res.point["NP"]) == (plain.point["NS"], plain.point["NP"])
     assert res.objective == pytest.approx(plain.objective + 1e-3 * 0.4**2, rel=1e-6)
+
+
+def test_mission_sweep_takes_an_aircraft_object():
+    """A modified parameter set (here: more capacity already drawn) is pickled to the workers."""
+    missions = dict(AC.missions)
+    missions["max_range"] = {**missions["max_range"], "initial_consumed": 1.0}
+    ac = dataclasses.replace(AC, missions=missions)
+    df = mission_sweep("max_range", ac, ns=[10], np_=[6, 7], nfe=20, jobs=2, progress=False)
+    ref = mission_sweep("max_range", "bwb6", ns=[10], np_=[6, 7], nfe=20, jobs=1, progress=False)
+    assert list(df["status"]) == ["optimal", "optimal"]
+    # a budget of 10 % of what is left: (3.35 - 1.0) / (3.35 - 0.335) of the bwb6 budget
+    assert (df["Q_B_f"] - 1.0).tolist() == pytest.approx([0.1 * (3.35 - 1.0)] * 2, rel=1e-8)
+    assert (df["objective"] < ref["objective"]).all()
