@@ -35,7 +35,10 @@ CONTINUITY = ("x", "h", "V", "gamma", "Q_B")
 EXCURSIONS_M = (300.0,)
 
 # IPOPT options of every mission solve (user options are laid over them).
-IPOPT_OPTIONS = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive"}
+# expect_infeasible_problem: design points that cannot fly are common in sweeps;
+# measured on 12 feasible bwb6 points it changed no iterate, and it cut the
+# iterations to declare an infeasible climb from 732 to 82 (10 x 4), 1000+ to 54 (6 x 5).
+IPOPT_OPTIONS = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive", "expect_infeasible_problem": "yes"}
 
 
 class Mission:
