@@ -27,8 +27,6 @@ from emodel.mission.phase import Phase
 from emodel.mission.result import Result
 from emodel.steady import cruise_optimum, steady_state
 
-CONTINUITY = ("x", "h", "V", "gamma", "Q_B")
-
 # Second starts for the "current" ESC model (MODEL.md s.9): climb-and-glide
 # altitude excursions of these amplitudes (m) seed the solve away from steady
 # flight; the best local optimum is kept.
@@ -69,7 +67,6 @@ class Mission:
         self._objective_sense = None
         self._start = None  # (h0, Q_B0)
         self._end_h = None
-        self._V_guess = None
         if NS is not None or NP is not None:
             self.fix_topology(NS=NS, NP=NP)
 
@@ -192,7 +189,7 @@ class Mission:
         h_end = self._end_h if self._end_h is not None else h0
         NS, NP = pyo.value(self.model.NS), pyo.value(self.model.NP)
         if V is None:
-            V = self._V_guess or self._cruise_speed(NS, NP, h0, Q0)
+            V = self._cruise_speed(NS, NP, h0, Q0)
         s = steady_state(ac, NS=NS, NP=NP, h=h0, V=V, Q_B=Q0, esc_model=self.esc_model)
         I_B = float(s["I_B"]) if np.isfinite(s["I_B"]) else ac.cell.I_max / 2
         n = len(self.phases)
@@ -204,7 +201,7 @@ class Mission:
                 ph.tf.set_value(self._tf_guess(ph, V, I_B, hs, he))
             tf = pyo.value(ph.tf)
             for blk in (ph.airframe, ph.propulsion.cell, ph.propulsion.esc_motor, ph.propulsion.fan):
-                blk.initialize_from(s.dropna() if hasattr(s, "dropna") else s)
+                blk.initialize_from(s.dropna())
             gamma = math.atan2(he - hs, V * tf)
             for tau in ph.tau:
                 t = tau * tf
@@ -234,10 +231,6 @@ class Mission:
         else:
             tf = 300.0
         return min(max(tf, lo), hi)
-
-    def set_duration_guess(self, phase, seconds):
-        if not phase.tf.fixed:
-            phase.tf.set_value(seconds)
 
     # -- solving --------------------------------------------------------------
     def solve(self, *, backend="cyipopt", options=None, tee=False, initialize=True, screen=True,

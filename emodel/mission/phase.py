@@ -131,10 +131,6 @@ class Phase:
         d = getattr(block, f"d{comp.local_name}_dt")
         return d[self.tau.first() if where == "start" else self.tau.last()]
 
-    def times(self) -> np.ndarray:
-        """Node times in seconds from the phase start."""
-        return np.array(list(self.tau)) * pyo.value(self.tf)
-
     def states(self) -> list[str]:
         names = ["x", "h", "V", "gamma", "Q_B"]
         if self.mission.dynamic:
