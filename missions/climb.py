@@ -8,6 +8,8 @@
 import emodel
 from emodel.mission import Mission
 
+OBJECTIVE_LABEL = "W1 DoD(t_f) + W2 t_f [-]"   # axis label for surfaces of this mission
+
 
 def build(aircraft, *, NS=None, NP=None, nfe=60, esc_model=None, dynamic=False):
     task = aircraft.missions["climb"]

@@ -11,6 +11,8 @@ altitude; minimum pack energy (Wh).  A custom mission composed with the public A
 import emodel
 from emodel.mission import Mission
 
+OBJECTIVE_LABEL = "pack energy [Wh]"   # axis label for surfaces of this mission
+
 CLIMB_M = 500.0        # m, height gained in the climb
 CRUISE_M = 5000.0      # m, ground distance of the cruise phase
 

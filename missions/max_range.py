@@ -10,6 +10,8 @@
 import emodel
 from emodel.mission import Mission
 
+OBJECTIVE_LABEL = "range x(t_f) [m]"   # axis label for surfaces of this mission
+
 
 def build(aircraft, *, NS=None, NP=None, nfe=60, esc_model=None, dynamic=False):
     task = aircraft.missions["max_range"]

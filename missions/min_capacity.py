@@ -9,6 +9,8 @@
 import emodel
 from emodel.mission import Mission
 
+OBJECTIVE_LABEL = "consumed capacity Q_B(t_f) [Ah per cell]"   # axis label for surfaces of this mission
+
 
 def build(aircraft, *, NS=None, NP=None, nfe=60, esc_model=None, dynamic=False):
     task = aircraft.missions["min_capacity"]

@@ -149,8 +149,9 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", es
     if plot:
         from emodel.topology.plots import plot_surface
 
-        plot_surface(df, optimum=sense, title=f"{mission}: objective over NS x NP",
-                     zlabel="objective", path=plot)
+        label = getattr(_mission_module(mission), "OBJECTIVE_LABEL", "objective")
+        plot_surface(df, optimum=sense, title=f"{mission}: {label} over NS x NP ({ac.name})",
+                     zlabel=label, path=plot)
     return df
 
 
