@@ -23,6 +23,7 @@ import time
 import weakref
 
 import pyomo.environ as pyo
+import numpy as np
 from pyomo.opt import SolverFactory, SolverResults, SolverStatus, TerminationCondition as TC
 
 from emodel.solver.backends import BACKENDS
@@ -169,4 +170,31 @@ class EmodelIpopt:
         results.problem.number_of_constraints = len(nlp.rows)
         results.problem.number_of_variables = len(nlp.x_vars)
         results.solver.objective = objective
+        if not load_solutions and outcome.x is not None:
+            _attach_solution(results, model, nlp, outcome, p)
         return results
+
+
+def _attach_solution(results, model, nlp, outcome, p):
+    """Pyomo's deferred loading: ``model.solutions.load_from(results)`` loads these values."""
+    from pyomo.core.base.label import NumericLabeler
+    from pyomo.core.expr.symbol_map import SymbolMap
+    from pyomo.opt import Solution
+
+    symbol_map = SymbolMap(NumericLabeler("x"))
+    solution = Solution()
+    x = outcome.x / nlp.x_scale
+    zl = outcome.zl * nlp.x_scale / nlp.obj_scale if outcome.zl is not None else np.zeros_like(x)
+    zu = outcome.zu * nlp.x_scale / nlp.obj_scale if outcome.zu is not None else np.zeros_like(x)
+    for v, value, lo, up in zip(nlp.x_vars, x, zl, zu):
+        solution.variable[symbol_map.getSymbol(v)] = {
+            "Value": float(value), "ipopt_zL_out": nlp.sense * float(lo), "ipopt_zU_out": -nlp.sense * float(up)}
+    if nlp.e_vars:
+        for v, value in zip(nlp.e_vars, nlp.defined_values(outcome.x, p)):
+            solution.variable[symbol_map.getSymbol(v)] = {"Value": float(value)}
+    if outcome.lam_g is not None:
+        for r, lam in zip(nlp.rows, nlp.unscaled_lam_g(outcome.lam_g)):
+            solution.constraint[symbol_map.getSymbol(r.con)] = {"Dual": -nlp.sense * float(lam)}
+    model.solutions.add_symbol_map(symbol_map)
+    results._smap_id = id(symbol_map)
+    results.solution.insert(solution)

@@ -206,3 +206,14 @@ def test_elimination_gives_same_solution_and_duals():
         assert pyo.value(a.dv[t]) == pytest.approx(pyo.value(b.dv[t]), abs=1e-8)
         assert a.dual[a.ode_v[t]] == pytest.approx(b.dual[b.ode_v[t]], abs=1e-7)
         assert a.dual[a.ode_E[t]] == pytest.approx(b.dual[b.ode_E[t]], abs=1e-7)
+
+
+def test_deferred_loading_includes_substituted_derivatives():
+    a = double_integrator(10)
+    b = double_integrator(10)
+    solver.solve(a, options={"tol": 1e-12})
+    res = solver.solve(b, options={"tol": 1e-12}, load_solutions=False)
+    b.solutions.load_from(res)
+    for t in a.t:
+        assert pyo.value(b.dv[t]) == pytest.approx(pyo.value(a.dv[t]), abs=1e-9)   # eliminated, recovered
+        assert pyo.value(b.u[t]) == pytest.approx(pyo.value(a.u[t]), abs=1e-9)

@@ -77,3 +77,18 @@ def test_maximise_duals_follow_sensitivity():
     ref.dual = pyo.Suffix(direction=pyo.Suffix.IMPORT)
     pyo.SolverFactory("emodel_ipopt").solve(ref, options={"tol": 1e-10})
     assert m.dual[m.prod] == pytest.approx(-ref.dual[ref.prod], rel=1e-6)
+
+
+def test_deferred_loading_with_load_solutions_false():
+    """Pyomo's familiar pattern: solve without loading, then model.solutions.load_from(results)."""
+    m = hs071()
+    m.dual = pyo.Suffix(direction=pyo.Suffix.IMPORT)
+    start = [pyo.value(m.x[i]) for i in m.x]
+    res = pyo.SolverFactory("emodel_ipopt").solve(m, load_solutions=False, options={"tol": 1e-10})
+    assert [pyo.value(m.x[i]) for i in m.x] == start          # nothing loaded yet
+    m.solutions.load_from(res)
+    assert pyo.value(m.obj) == pytest.approx(HS071_OPTIMUM, abs=1e-6)
+    ref = hs071()
+    ref.dual = pyo.Suffix(direction=pyo.Suffix.IMPORT)
+    pyo.SolverFactory("emodel_ipopt").solve(ref, options={"tol": 1e-10})
+    assert m.dual[m.prod] == pytest.approx(ref.dual[ref.prod], rel=1e-8)
