@@ -317,7 +317,10 @@ def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=N
     except (KeyError, ValueError):
         start = None
     relaxed = relaxed_design(ms, start=start, backend=backend)
-    relaxed_row = {"NS": pyo.value(ms.NS), "NP": pyo.value(ms.NP),
+    d = ac.design
+    # IPOPT relaxes bounds by bound_relax_factor (1e-8); report the design inside its box
+    relaxed_row = {"NS": min(max(pyo.value(ms.NS), d.NS_min), d.NS_max),
+                   "NP": min(max(pyo.value(ms.NP), d.NP_min), d.NP_max),
                    "objective": relaxed.summary["objective"] if relaxed.ok else None, "status": relaxed.status}
     bnb = integer_design(ms, backend=backend, progress=progress)
     sense = "max" if ms.objective.sense == pyo.maximize else "min"
