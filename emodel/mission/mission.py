@@ -255,7 +255,7 @@ class Mission:
         opts = {**IPOPT_OPTIONS, **(options or {})}
         solver = pyo.SolverFactory("emodel_ipopt")
         res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
-        best = (res, _snapshot(self.model), pyo.value(self.objective))
+        best = (res, self.values(), pyo.value(self.objective))
         iterations = res.solver.iterations
         if restarts is None:
             level = self._start is not None and self._end_h == self._start[0]
@@ -266,16 +266,14 @@ class Mission:
             iterations += r2.solver.iterations
             v2 = pyo.value(self.objective)
             if _ok(r2) and (not _ok(best[0]) or _better(v2, best[2], self._objective_sense)):
-                best = (r2, _snapshot(self.model), v2)
-        res, snap, _ = best
-        _restore(self.model, snap)
+                best = (r2, self.values(), v2)
+        res, values, _ = best
+        self.load_values(values)
         return Result.from_solve(self, res, iterations, time.perf_counter() - t0)
 
     # -- warm starts ------------------------------------------------------------
     def _var_list(self):
-        if getattr(self, "_vars", None) is None:
-            self._vars = list(self.model.component_data_objects(pyo.Var, descend_into=True))
-        return self._vars
+        return list(self.model.component_data_objects(pyo.Var, descend_into=True))
 
     def values(self) -> np.ndarray:
         """Every variable's value (model order): a warm start for a neighbouring design point."""
@@ -318,13 +316,3 @@ def _ok(res):
 
 def _better(a, b, sense):
     return a > b if sense == pyo.maximize else a < b
-
-
-def _snapshot(model):
-    return [(v, v.value) for v in model.component_data_objects(pyo.Var, descend_into=True)]
-
-
-def _restore(model, snapshot):
-    for v, value in snapshot:
-        if not v.fixed:
-            v.set_value(value, skip_validation=True)
