@@ -180,7 +180,6 @@ class PyomoNLP:
             return s
 
         tr = Translator(leaf)
-        self._translator = tr
 
         tr.where = self.objective
         f = tr(self.objective_expr)
@@ -306,7 +305,7 @@ class PyomoNLP:
             return False
         structure = self._structure
         i = -1
-        for i, c in enumerate(model.component_data_objects(pyo.Constraint, active=True, descend_into=True)):
+        for i, c in enumerate(_active_constraints(model)):
             if i >= len(structure) or structure[i][0] is not c or structure[i][1] is not c.expr:
                 return False
         if i + 1 != len(structure):
@@ -411,32 +410,45 @@ class PyomoNLP:
     def defined_values(self, x, p) -> np.ndarray:
         return self.functions().eval_defined(x, p) if self._d is not None else np.empty(0)
 
+    def primal_values(self, x_s, p) -> list[tuple[object, float]]:
+        """(VarData, value) for the decision and the substituted variables, unscaled."""
+        out = list(zip(self.x_vars, (x_s / self.x_scale).tolist()))
+        if self.e_vars:
+            out += zip(self.e_vars, self.defined_values(x_s, p).tolist())
+        return out
+
+    def constraint_duals(self, x_s, p, lam_g_s) -> list[tuple[object, float]]:
+        """(ConstraintData, dual) in Pyomo's ipopt convention, dual = d objective / d bound,
+        for every row and every substituted definition."""
+        s = self.sense
+        out = [(r.con, -s * float(v)) for r, v in zip(self.rows, self.unscaled_lam_g(lam_g_s))]
+        if self.e_vars:
+            out += [(c, -s * float(v)) for c, v in
+                    zip(self.def_cons, self.functions().eval_def_multipliers(x_s, p, lam_g_s))]
+        return out
+
+    def bound_multipliers(self, zl_s, zu_s) -> tuple[np.ndarray, np.ndarray]:
+        """(zL, zU) of the decision variables in Pyomo's ipopt convention (``ipopt_zL/zU_out``)."""
+        factor = self.sense * self.x_scale / self.obj_scale
+        return zl_s * factor, -zu_s * factor
+
     def load(self, x_s, p, lam_g_s=None, zl_s=None, zu_s=None):
         """Write primal values (and multipliers, if the model has import suffixes) into the model."""
-        x = x_s / self.x_scale
-        for v, val in zip(self.x_vars, x):
-            v.set_value(float(val), skip_validation=True)
-        if self.e_vars:
-            for v, val in zip(self.e_vars, self.defined_values(x_s, p)):
-                v.set_value(float(val), skip_validation=True)
+        for v, val in self.primal_values(x_s, p):
+            v.set_value(val, skip_validation=True)
         suffixes = {s.local_name: s for s in self._import_suffixes()}
         if lam_g_s is not None and "dual" in suffixes:
             dual = suffixes["dual"]
             dual.clear()
-            lam = self.unscaled_lam_g(lam_g_s)
-            s = self.sense
-            for r, value in zip(self.rows, lam):
-                dual[r.con] = -s * float(value)
-            if self.e_vars:
-                for c, value in zip(self.def_cons, self.functions().eval_def_multipliers(x_s, p, lam_g_s)):
-                    dual[c] = -s * float(value)
-        for name, z, sign in (("ipopt_zL_out", zl_s, 1.0), ("ipopt_zU_out", zu_s, -1.0)):
-            if z is not None and name in suffixes:
-                suf = suffixes[name]
-                suf.clear()
-                zz = z * self.x_scale / self.obj_scale
-                for v, value in zip(self.x_vars, zz):
-                    suf[v] = sign * self.sense * float(value)
+            for c, value in self.constraint_duals(x_s, p, lam_g_s):
+                dual[c] = value
+        if zl_s is not None and zu_s is not None:
+            for name, z in zip(("ipopt_zL_out", "ipopt_zU_out"), self.bound_multipliers(zl_s, zu_s)):
+                if name in suffixes:
+                    suf = suffixes[name]
+                    suf.clear()
+                    for v, value in zip(self.x_vars, z.tolist()):
+                        suf[v] = value
 
     def unscaled_lam_g(self, lam_g_s):
         return lam_g_s * self.g_scale / self.obj_scale

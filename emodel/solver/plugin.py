@@ -23,7 +23,6 @@ import time
 import weakref
 
 import pyomo.environ as pyo
-import numpy as np
 from pyomo.opt import SolverFactory, SolverResults, SolverStatus, TerminationCondition as TC
 
 from emodel.solver.backends import BACKENDS
@@ -183,18 +182,14 @@ def _attach_solution(results, model, nlp, outcome, p):
 
     symbol_map = SymbolMap(NumericLabeler("x"))
     solution = Solution()
-    x = outcome.x / nlp.x_scale
-    zl = outcome.zl * nlp.x_scale / nlp.obj_scale if outcome.zl is not None else np.zeros_like(x)
-    zu = outcome.zu * nlp.x_scale / nlp.obj_scale if outcome.zu is not None else np.zeros_like(x)
-    for v, value, lo, up in zip(nlp.x_vars, x, zl, zu):
-        solution.variable[symbol_map.getSymbol(v)] = {
-            "Value": float(value), "ipopt_zL_out": nlp.sense * float(lo), "ipopt_zU_out": -nlp.sense * float(up)}
-    if nlp.e_vars:
-        for v, value in zip(nlp.e_vars, nlp.defined_values(outcome.x, p)):
-            solution.variable[symbol_map.getSymbol(v)] = {"Value": float(value)}
+    for v, value in nlp.primal_values(outcome.x, p):
+        solution.variable[symbol_map.getSymbol(v)] = {"Value": value}
+    if outcome.zl is not None and outcome.zu is not None:
+        for v, lo, up in zip(nlp.x_vars, *nlp.bound_multipliers(outcome.zl, outcome.zu)):
+            solution.variable[symbol_map.getSymbol(v)].update(ipopt_zL_out=float(lo), ipopt_zU_out=float(up))
     if outcome.lam_g is not None:
-        for r, lam in zip(nlp.rows, nlp.unscaled_lam_g(outcome.lam_g)):
-            solution.constraint[symbol_map.getSymbol(r.con)] = {"Dual": -nlp.sense * float(lam)}
+        for c, dual in nlp.constraint_duals(outcome.x, p, outcome.lam_g):
+            solution.constraint[symbol_map.getSymbol(c)] = {"Dual": dual}
     model.solutions.add_symbol_map(symbol_map)
     results._smap_id = id(symbol_map)
     results.solution.insert(solution)
