@@ -152,9 +152,7 @@ def cmd_sweep(args):
               f"{int(df['status'].str.startswith('infeasible').sum() + df['status'].str.startswith('screened').sum())} infeasible, "
               f"{int(df['status'].str.startswith('failed').sum())} failed")
         if ok.any():
-            from emodel.topology.missions import mission_sense
-
-            best = df[ok].sort_values("objective", ascending=mission_sense(args.mission, ac) == "min").iloc[0]
+            best = df[ok].sort_values("objective", ascending=df.attrs["sense"] == "min").iloc[0]
             print(f"best grid point: NS = {best['NS']:g}, NP = {best['NP']:g}, objective = {best['objective']:.6g}")
         if args.out:
             print(f"table: {args.out}")

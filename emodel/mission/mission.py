@@ -64,7 +64,6 @@ class Mission:
         m.links = pyo.ConstraintList(doc="state continuity between phases")
         m.boundary = pyo.ConstraintList(doc="boundary conditions (MODEL.md s.7)")
         m.user = pyo.ConstraintList(doc="mission constraints")
-        self._objective_sense = None
         self._start = None  # (h0, Q_B0)
         self._end_h = None
         if NS is not None or NP is not None:
@@ -142,7 +141,6 @@ class Mission:
         if m.component(name) is not None:
             m.del_component(name)
         m.add_component(name, pyo.Objective(expr=expr, sense=sense))
-        self._objective_sense = sense
         return m.component(name)
 
     @property
@@ -151,6 +149,11 @@ class Mission:
         if len(objs) != 1:
             raise RuntimeError("the mission needs exactly one active objective (mission.minimize/maximize)")
         return objs[0]
+
+    @property
+    def sense(self) -> str:
+        """'min' or 'max': the sense of the mission's objective."""
+        return "max" if self.objective.sense == pyo.maximize else "min"
 
     # -- topology -------------------------------------------------------------
     @property
@@ -265,7 +268,7 @@ class Mission:
             r2 = solver.solve(self.model, backend=backend, options=opts, tee=tee)
             iterations += r2.solver.iterations
             v2 = pyo.value(self.objective)
-            if _ok(r2) and (not _ok(best[0]) or _better(v2, best[2], self._objective_sense)):
+            if _ok(r2) and (not _ok(best[0]) or _better(v2, best[2], self.sense)):
                 best = (r2, self.values(), v2)
         res, values, _ = best
         self.load_values(values)
@@ -315,4 +318,4 @@ def _ok(res):
 
 
 def _better(a, b, sense):
-    return a > b if sense == pyo.maximize else a < b
+    return a > b if sense == "max" else a < b

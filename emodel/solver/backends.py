@@ -43,7 +43,7 @@ _IPOPT_STATUS = {
 }
 
 
-def _finite(a):
+def _clip_infinite(a):
     return np.clip(a, -BIG, BIG)
 
 
@@ -110,7 +110,7 @@ def solve_cyipopt(nlp, p, x0, bounds, warm, options, tee) -> Outcome:
     cb = _CyipoptCallbacks(fn)
     problem = cyipopt.Problem(
         n=fn.nx, m=fn.ng, problem_obj=cb,
-        lb=_finite(lbx), ub=_finite(ubx), cl=_finite(lbg), cu=_finite(ubg),
+        lb=_clip_infinite(lbx), ub=_clip_infinite(ubx), cl=_clip_infinite(lbg), cu=_clip_infinite(ubg),
     )
     for key, value in _ipopt_options(options, tee).items():
         problem.add_option(key, value)

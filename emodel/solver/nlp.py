@@ -118,6 +118,7 @@ class PyomoNLP:
     def __init__(self, model, eliminate: bool = True):
         t0 = time.perf_counter()
         self.model = model
+        self.eliminate = eliminate
         objectives = list(model.component_data_objects(pyo.Objective, active=True, descend_into=True))
         if not objectives:
             raise ModelError(f"model {model.name!r} has no active Objective; add one (or a constant objective for a feasibility problem)")

@@ -58,9 +58,7 @@ def translated(model, eliminate: bool = True) -> PyomoNLP:
     """The cached translation of ``model``, rebuilt when its structure changed."""
     nlp = _cache.get(model)
     if nlp is None or nlp.eliminate != eliminate or not nlp.is_current(model):
-        nlp = PyomoNLP(model, eliminate=eliminate)
-        nlp.eliminate = eliminate
-        _cache[model] = nlp
+        nlp = _cache[model] = PyomoNLP(model, eliminate=eliminate)
     return nlp
 
 
@@ -101,8 +99,8 @@ class EmodelIpopt:
         backend: 'cyipopt' (default) or 'casadi'.  eliminate: substitute
         ``dxdt == rhs`` definitions away (default True).
         """
-        if kwds.pop("symbolic_solver_labels", None) is not None or kwds.pop("keepfiles", None) is not None:
-            pass  # accepted for compatibility; there are no files
+        for name in ("symbolic_solver_labels", "keepfiles"):
+            kwds.pop(name, None)  # accepted for compatibility with Pyomo's solvers; there are no files
         if kwds:
             raise TypeError(f"emodel_ipopt.solve() got unexpected arguments: {', '.join(kwds)}")
         backend = backend or self.backend

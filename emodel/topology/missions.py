@@ -57,11 +57,6 @@ def build_mission(name_or_path, aircraft, *, NS=None, NP=None, nfe=None, esc_mod
     return module.build(aircraft, **kw)
 
 
-def mission_sense(name_or_path, aircraft) -> str:
-    ms = build_mission(name_or_path, aircraft, nfe=4)
-    return "max" if ms.objective.sense == pyo.maximize else "min"
-
-
 def _load(aircraft):
     import emodel
 
@@ -122,14 +117,10 @@ def screen_point(point, *, aircraft, h, Q_B, esc_model=None):
     return diagnose.screen_point(_load(aircraft), point["NS"], point["NP"], h, Q_B, esc_model)
 
 
-def _start_state(mission, aircraft, nfe, esc_model):
-    ms = _cached_mission(mission, aircraft, nfe, esc_model)
-    return ms._start
-
-
 def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", esc_model=None, jobs=1,
                   executor=None, out=None, warm_start=True, progress=True, plot=None, screen=True):
-    """Response surface over NS x NP: a DataFrame with one row per grid point.
+    """Response surface over NS x NP: a DataFrame with one row per grid point
+    (``df.attrs['sense']``: 'min' or 'max', the mission objective's sense).
 
     ``aircraft``: a bundled name, a TOML path or an ``Aircraft`` (e.g. a
     ``dataclasses.replace`` of one, for parameter studies).
@@ -139,11 +130,12 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", es
     shipped = str(aircraft) if isinstance(aircraft, (str, Path)) else ac
     fn = functools.partial(solve_point, mission=str(mission), aircraft=shipped, nfe=nfe,
                            esc_model=esc_model, backend=backend)
+    ms = _cached_mission(mission, aircraft, nfe, esc_model)  # this process's copy: start state, sense
     screen_fn = None
     if screen:
-        h0, Q0 = _start_state(mission, aircraft, nfe, esc_model)
+        h0, Q0 = ms._start
         screen_fn = functools.partial(screen_point, aircraft=shipped, h=h0, Q_B=Q0, esc_model=esc_model)
-    sense = mission_sense(mission, ac)
+    sense = ms.sense
     df = sweep(fn, {"NS": list(ns), "NP": list(np_)}, jobs=jobs, executor=executor, out=out, progress=progress,
                warm_start=warm_start, screen=screen_fn, sense=sense)
     if plot:
@@ -152,6 +144,7 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", es
         label = getattr(_mission_module(mission), "OBJECTIVE_LABEL", "objective")
         plot_surface(df, optimum=sense, title=f"{mission}: {label} over NS x NP ({ac.name})",
                      zlabel=label, path=plot)
+    df.attrs["sense"] = sense
     return df
 
 
@@ -282,7 +275,7 @@ def integer_design(ms, *, backend="cyipopt", progress=True, enumerate_all=False)
     """Branch and bound (or enumeration) for integer NS, NP (and any user integer Var) over their box."""
     problem = _Problem(ms, backend)
     bounds = dict(problem.box)
-    sense = "max" if ms.objective.sense == pyo.maximize else "min"
+    sense = ms.sense
     if enumerate_all:
         return enumerate_box(problem.evaluate, bounds, sense, screen=problem.screen, progress=progress)
     result = branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
@@ -323,7 +316,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, backend="cyipopt", esc_model=N
                    "NP": min(max(pyo.value(ms.NP), d.NP_min), d.NP_max),
                    "objective": relaxed.summary["objective"] if relaxed.ok else None, "status": relaxed.status}
     bnb = integer_design(ms, backend=backend, progress=progress)
-    sense = "max" if ms.objective.sense == pyo.maximize else "min"
+    sense = ms.sense
     integer_row = {"NS": None, "NP": None, "objective": None, "gap": None, "nlp_solves": bnb.nlp_solves,
                    "bound": None, "status": bnb.status}
     integer_result = None
