@@ -101,14 +101,18 @@ def _check_topology(ac, NS, NP):
                              f"(a pack needs at least {d.NS_min} cells in series and {d.NP_min} in parallel)")
 
 
-def cmd_solve(args):
+def _mission(args, dynamic=False):
+    """The mission named on the command line, for the topology given there (checked first)."""
     from emodel.topology.missions import build_mission
 
     ac = _aircraft(args.aircraft)
     _check_topology(ac, args.ns, args.np)
-    mission = build_mission(args.mission, ac, NS=args.ns, NP=args.np, nfe=args.nfe, esc_model=args.esc_model,
-                            dynamic=args.dynamic)
-    result = mission.solve(backend=args.backend)
+    return build_mission(args.mission, ac, NS=args.ns, NP=args.np, nfe=args.nfe, esc_model=args.esc_model,
+                         dynamic=dynamic)
+
+
+def cmd_solve(args):
+    result = _mission(args, dynamic=args.dynamic).solve(backend=args.backend)
     if args.plot and not result.screened:
         result.plot(args.plot, title=f"{args.mission}: NS={args.ns:g}, NP={args.np:g}")
     if args.csv and not result.screened:
@@ -121,12 +125,7 @@ def cmd_solve(args):
 
 
 def cmd_describe(args):
-    from emodel.topology.missions import build_mission
-
-    ac = _aircraft(args.aircraft)
-    _check_topology(ac, args.ns, args.np)
-    mission = build_mission(args.mission, ac, NS=args.ns, NP=args.np, nfe=args.nfe, esc_model=args.esc_model)
-    print(mission.describe())
+    print(_mission(args).describe())
     return 0
 
 
@@ -162,8 +161,7 @@ def cmd_sweep(args):
 def cmd_design(args):
     from emodel.topology.missions import design
 
-    ac = _aircraft(args.aircraft)
-    out = design(args.mission, args.aircraft, nfe=args.nfe, backend=args.backend, esc_model=args.esc_model,
+    out = design(args.mission, _aircraft(args.aircraft), nfe=args.nfe, backend=args.backend, esc_model=args.esc_model,
                  progress=not args.no_progress, plot=args.plot)
     if args.json:
         print(json.dumps(out["json"]))
