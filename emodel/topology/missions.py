@@ -92,15 +92,23 @@ def _summary_row(result) -> dict:
     return row
 
 
-def solve_fixed(ms, NS, NP, warm=None, *, backend="cyipopt"):
-    """Solve ``ms`` at the integer point (NS, NP); warm: values from a solved neighbour."""
-    ms.fix_topology(NS=NS, NP=NP)
+def _warm_then_cold(ms, warm, backend, after_load=None):
+    """Solve from ``warm`` (values of a solved neighbour; ``after_load`` may adjust them),
+    falling back to the steady-state start (and its second start) if that fails."""
     if warm is not None:
         ms.load_values(warm)
+        if after_load is not None:
+            after_load()
         result = ms.solve(backend=backend, initialize=False, restarts=(), screen=False)
         if result.ok:
             return result
     return ms.solve(backend=backend, screen=False)
+
+
+def solve_fixed(ms, NS, NP, warm=None, *, backend="cyipopt"):
+    """Solve ``ms`` at the integer point (NS, NP); warm: values from a solved neighbour."""
+    ms.fix_topology(NS=NS, NP=NP)
+    return _warm_then_cold(ms, warm, backend)
 
 
 def solve_point(point, warm, *, mission, aircraft, nfe=None, esc_model=None, backend="cyipopt"):
@@ -134,7 +142,8 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, backend="cyipopt", es
     screen_fn = None
     if screen:
         h0, Q0 = ms._start
-        screen_fn = functools.partial(screen_point, aircraft=shipped, h=h0, Q_B=Q0, esc_model=esc_model)
+        # the loaded parameter set travels with the screen: no TOML read per point
+        screen_fn = functools.partial(screen_point, aircraft=ac, h=h0, Q_B=Q0, esc_model=esc_model)
     sense = ms.sense
     df = sweep(fn, {"NS": list(ns), "NP": list(np_)}, jobs=jobs, executor=executor, out=out, progress=progress,
                warm_start=warm_start, screen=screen_fn, sense=sense)
@@ -231,17 +240,11 @@ class _Problem:
         saved = {name: v.bounds for name, v in self.variables.items()}
         try:
             self._set_box(bounds)
-            ms = self.ms
-            if warm is not None:
-                ms.load_values(warm)
-                self._set_box(bounds)  # clip the warm values into this node's box
-                result = ms.solve(backend=self.backend, initialize=False, restarts=(), screen=False)
-                if not result.ok:
-                    result = ms.solve(backend=self.backend, screen=False)
-            else:
+            if warm is None:
                 for name, v in self.variables.items():
                     v.set_value(0.5 * sum(bounds[name]))
-                result = ms.solve(backend=self.backend, screen=False)
+            # after loading warm values, clip them into this node's box
+            result = _warm_then_cold(self.ms, warm, self.backend, after_load=lambda: self._set_box(bounds))
             return _node(result, self)
         finally:
             for name, v in self.variables.items():
