@@ -85,7 +85,7 @@ class Result:
                 Q_B_0=pyo.value(first.start("Q_B")),
                 Q_B_f=Q_f,
                 soc_f=1 - Q_f / ac.cell.Q_rated,
-                E_Wh=sum(pyo.value(p.energy_Wh) for p in ms.phases) * 1.0,
+                E_Wh=sum(pyo.value(p.energy_Wh) for p in ms.phases),
                 V_0=pyo.value(first.start("V")),
             )
             out["CL_mean"] = self._time_mean("CL")
