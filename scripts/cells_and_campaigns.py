@@ -25,6 +25,7 @@ import pyomo.environ as pyo
 import emodel
 from emodel.mission.library import build_mission
 from emodel.params import cell_catalogue
+from emodel.solver.backends import BACKENDS, DEFAULT_BACKEND
 from emodel.topology.campaign import Campaign
 from emodel.topology.campaign_files import build_campaign
 from emodel.topology.cells import design_cells
@@ -355,7 +356,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--part", choices=(*PARTS, "all"), default="all")
     ap.add_argument("--nfe", type=int, default=60)
-    ap.add_argument("--backend", default="casadi", choices=("cyipopt", "casadi"))
+    ap.add_argument("--backend", default=DEFAULT_BACKEND, choices=tuple(BACKENDS))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=str(FIGURES / "cells_and_campaigns.json"))
     args = ap.parse_args()

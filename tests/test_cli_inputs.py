@@ -91,6 +91,15 @@ def test_a_broken_mission_file_is_one_line_naming_the_file(capsys, tmp_path, cas
     assert str(path) in line and message in line
 
 
+@pytest.mark.parametrize("command", [("solve", "--ns", "10", "--np", "6", "--mission"), ("campaign",)])
+def test_a_file_that_is_not_python_is_one_line(capsys, tmp_path, command):
+    # a mission or campaign given as a file of another kind (a user's typo, a TOML for a .py)
+    path = tmp_path / "mission.toml"
+    path.write_text("[cell]\nQ = 3.2\n")
+    line = one_line_error(capsys, *command, str(path))
+    assert str(path) in line and "not a Python file" in line
+
+
 def test_a_bad_aircraft_file_is_one_line(capsys, tmp_path):
     bad = tmp_path / "latin1.toml"
     bad.write_bytes("[airframe]\nname = 'caf\xe9'\n".encode("latin-1"))

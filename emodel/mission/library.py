@@ -84,6 +84,9 @@ def load_mission_module(name_or_path):
     module = _MODULES.get(key)
     if module is not None:
         return module
+    if path.suffix != ".py":
+        raise MissionFileError(f"{path}: not a Python file (a mission or a campaign file is a .py file "
+                               "that defines build())")
     module_name = f"emodel_mission_{hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:12]}_{path.stem}"
     spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(spec)

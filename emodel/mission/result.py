@@ -11,6 +11,7 @@ the Hamiltonian from the NLP's multipliers (``Result.costates()``) and, after
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 
@@ -98,14 +99,36 @@ class Result:
         if self._active is None:
             from emodel.mission import diagnose
 
-            self._restore()
-            self._active = [] if self.screened else diagnose.binding_limits(self.mission)
+            with self._restored():
+                self._active = [] if self.screened else diagnose.binding_limits(self.mission)
         return self._active
 
     def _restore(self):
-        """Write this result's values back into the model if it was solved again since."""
+        """Write this result's values back into the model's free variables if it was solved again
+        since (they stay: a warm start).  Fixed variables keep the values a later solve fixed them
+        at; reading the result goes through :meth:`_restored`, which sets those too."""
         if not np.array_equal(self.mission.values(), self._values, equal_nan=True):
             self.mission.load_values(self._values)
+
+    @contextlib.contextmanager
+    def _restored(self):
+        """The model at exactly this result's values while the block runs: the free variables as
+        :meth:`_restore`, and the fixed ones (NS, NP held by a later solve at another design) set to
+        this result's values for the block and put back after it, so that a trajectory, a check or
+        a costate of an earlier result never mixes its states with another design's NS, NP."""
+        held = []
+        if not np.array_equal(self.mission.values(), self._values, equal_nan=True):
+            for v, x in zip(self.mission._var_list(), self._values):
+                if v.fixed and np.isfinite(x) and v.value != x:
+                    held.append((v, v.value, float(x)))
+            self.mission.load_values(self._values)
+            for v, _, x in held:
+                v.set_value(x, skip_validation=True)
+        try:
+            yield
+        finally:
+            for v, old, _ in held:
+                v.set_value(old, skip_validation=True)
 
     # -- the objective and the summary -----------------------------------------------
     @property
@@ -172,8 +195,8 @@ class Result:
             raise ResultError("this design point was screened out by the steady-flight check and never "
                               f"solved; it has no trajectory ({self.diagnosis[0] if self.diagnosis else ''})")
         if self._table is None:
-            self._restore()
-            self._table = self._trajectory()
+            with self._restored():
+                self._table = self._trajectory()
         return self._table
 
     def _trajectory(self):
@@ -211,8 +234,8 @@ class Result:
         if self._checks is None:
             from emodel.mission import checks
 
-            self._restore()
-            self._checks = checks.run_all(self)
+            with self._restored():
+                self._checks = checks.run_all(self)
         out = dict(self._checks)
         if self._mesh is not None:
             out["mesh"] = self._mesh
@@ -227,8 +250,8 @@ class Result:
         self._need_solution("costates()")
         from emodel.mission import checks
 
-        self._restore()
-        return checks.costates(self)
+        with self._restored():
+            return checks.costates(self)
 
     def warnings(self) -> list[str]:
         """One line per check that says the answer may not mean what it seems."""

@@ -36,8 +36,10 @@ no new translation).
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pyomo.environ as pyo
@@ -49,6 +51,19 @@ from emodel.mission import diagnose
 from emodel.mission.mission import EXCURSIONS_M, IPOPT_OPTIONS, Mission, Objective, _is_relation
 from emodel.mission.phase import MissionError, _identifier
 from emodel.mission.result import _STATUS, Result
+
+# The folder of the campaign file being built (set by campaign_files.build_campaign): a mission file
+# named by a relative path in a campaign file is looked for next to the campaign file when it is not
+# found from the working directory, so the campaign runs from any folder.
+CAMPAIGN_FILE_DIR: contextvars.ContextVar = contextvars.ContextVar("campaign_file_dir", default=None)
+
+
+def _beside_campaign_file(mission):
+    base = CAMPAIGN_FILE_DIR.get()
+    path = Path(str(mission))
+    if base is None or path.is_absolute() or path.exists() or not (Path(base) / path).is_file():
+        return mission
+    return str(Path(base) / path)
 
 DESIGN, COUPLED = "the shared design", "several missions"
 
@@ -116,6 +131,7 @@ class Campaign:
             if nfe is not None or scheme is not None or ncp is not None:
                 ms.set_transcription(nfe=nfe, scheme=scheme, ncp=ncp)
         else:
+            mission = _beside_campaign_file(mission)
             ms = build_mission(mission, self.aircraft, esc_model=self.esc_model, dynamic=dynamic, nfe=nfe,
                                scheme=scheme, ncp=ncp, **options)
         if ms.esc_model != self.esc_model:
@@ -523,6 +539,11 @@ class CampaignResult:
     @property
     def ok(self) -> bool:
         return self.status == "optimal"
+
+    def warnings(self) -> list[str]:
+        """Every mission's checks that say its answer may not mean what it seems (``Result.warnings``),
+        each line prefixed by the mission's name."""
+        return [f"{name}: {w}" for name, r in self.missions.items() for w in r.warnings()] if self.ok else []
 
     def _restore(self):
         if not np.array_equal(self.campaign.values(), self._values, equal_nan=True):

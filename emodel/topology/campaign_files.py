@@ -19,7 +19,7 @@ from pathlib import Path
 
 from emodel.mission.library import MissionFileError, load_mission_module
 from emodel.mission.phase import MissionError
-from emodel.topology.campaign import Campaign
+from emodel.topology.campaign import CAMPAIGN_FILE_DIR, Campaign
 
 _READY_DIR = Path(__file__).resolve().parents[2] / "missions" / "campaigns"
 
@@ -51,10 +51,13 @@ def build_campaign(name_or_path, aircraft, *, esc_model=None, nfe=None, scheme=N
     path = _resolve(name_or_path)
     module = load_mission_module(str(path))
     options = {k: v for k, v in (("nfe", nfe), ("scheme", scheme), ("ncp", ncp)) if v is not None}
+    token = CAMPAIGN_FILE_DIR.set(path.resolve().parent)
     try:
         campaign = module.build(aircraft, esc_model=esc_model, **options)
-    except MissionError:
-        raise
+    except MissionFileError as exc:
+        raise MissionFileError(exc if str(exc).startswith(str(path)) else f"{path}: {exc}") from None
+    except MissionError as exc:   # the campaign API refused what the file asked: name the file
+        raise MissionFileError(f"{path}: {exc}") from None
     except TypeError as exc:
         raise MissionFileError(f"{path}: build() {exc} (a campaign file's build takes nfe=, scheme=, ncp= "
                                "when the command line gives them)") from None
@@ -64,6 +67,8 @@ def build_campaign(name_or_path, aircraft, *, esc_model=None, nfe=None, scheme=N
         if isinstance(exc, ParameterError):
             raise
         raise MissionFileError(f"{path}: build() raised {type(exc).__name__}: {exc}") from None
+    finally:
+        CAMPAIGN_FILE_DIR.reset(token)
     if not isinstance(campaign, Campaign):
         raise MissionFileError(f"{path}: build() returned {type(campaign).__name__}, not an "
                                "emodel.topology.campaign.Campaign (a mission file goes to `design --mission`)")

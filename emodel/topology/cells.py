@@ -139,8 +139,13 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
         entry.bound = _tightened(entry)
         if best is None or _better(entry.bnb.objective, best.objective, sense):
             best = entry
+    warnings = []
     if best is not None:
         best.status = "chosen"
+        key = tuple(int(best.bnb.point[name]) for name in best.problem.variables)
+        if key not in best.problem.results:   # a point branch and bound took from an integral relaxation
+            best.problem.evaluate(dict(best.bnb.point))
+        warnings = best.problem.results[key].warnings()   # its checks, as design reports them
     def rank(e):   # integer optima first, then the bounds of pruned cells, then the rest
         if e.objective is not None:
             return (0, sign * e.objective)
@@ -150,6 +155,8 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
 
     ranked = sorted(entries, key=rank)
     out = _json(ranked, best, sense, limits, prune, prune_margin)
+    if out["chosen"] is not None:
+        out["chosen"]["warnings"] = warnings
     return {"json": out, "report": _report(out), "entries": ranked}
 
 
@@ -276,4 +283,5 @@ def _report(j):
         lines.append(f"pruned without branch and bound: {', '.join(j['pruning']['pruned'])} ({PRUNING})")
     e = j["effort"]
     lines.append(f"effort: {e['nlp_solves']} NLP solves, {e['ipopt_runs']} IPOPT runs over {len(j['cells'])} cells")
+    lines += [f"warning (chosen design): {w}" for w in c.get("warnings", [])]
     return "\n".join(lines)

@@ -214,6 +214,12 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
         f"campaign {campaign.model.name}: no feasible integer design in the box ({bnb.status})")
     report += (f"\neffort: {effort['ipopt_runs']} IPOPT runs in {effort['solves']} solves "
                f"({bnb.nlp_solves} in branch and bound)")
+    if result is not None:
+        # each mission's own checks (resimulation, chattering, Hamiltonian), as design reports them
+        warnings = result.warnings()
+        if out["integer"] is not None:
+            out["integer"]["warnings"] = warnings
+        report += "".join(f"\nwarning (integer design) {w}" for w in warnings)
     if references:
         report += "\nreferences (each mission's own integer optimum): " + ", ".join(
             f"{n} {r['value']:.6g} at {r['NS']} x {r['NP']}" for n, r in references.items())

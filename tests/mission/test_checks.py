@@ -103,3 +103,23 @@ def test_mesh_check_reports_an_unconverged_objective():
     assert not mesh["converged"] and len(mesh["history"]) == 2
     assert mesh["history"][1]["change"] > 1e-4
     assert any(w.startswith("not mesh-converged") for w in result.warnings())
+
+
+def test_an_earlier_result_reads_its_own_design_after_another_solve():
+    """A Result read after the mission was solved at another design (as branch and bound and sweeps
+    do) shows its own NS, NP: the pack voltage of its trajectory is its own NS times the cell voltage
+    (U_BP = NS U_B, MODEL.md s.6), its checks equal those of a fresh solve of its design, and reading
+    it leaves the mission's held design as it was."""
+    ms = build_mission("max_range", AC, nfe=10)
+    ms.fix_topology(NS=10, NP=6)
+    first = ms.solve()
+    ms.fix_topology(NS=12, NP=16)
+    second = ms.solve()
+    assert first.ok and second.ok
+    t = first.trajectory                       # first read after the second solve
+    np.testing.assert_allclose(t["U_BP"], 10 * t["U_B"], rtol=1e-12)
+    assert (ms.NS.value, ms.NP.value) == (12, 16) and ms.NS.fixed
+    fresh = build_mission("max_range", AC, nfe=10)
+    fresh.fix_topology(NS=10, NP=6)
+    assert first.warnings() == fresh.solve().warnings()
+    np.testing.assert_allclose(second.trajectory["U_BP"], 12 * second.trajectory["U_B"], rtol=1e-12)

@@ -12,12 +12,13 @@ import json
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
 import emodel
-from emodel.mission.library import build_mission
+from emodel.mission.library import MissionFileError, build_mission
 from emodel.topology.campaign import Campaign, CampaignError
 from emodel.topology.campaign_files import build_campaign
 from emodel.topology.mission_sweep import mission_sweep
@@ -165,6 +166,36 @@ def test_campaign_errors_name_the_mission_or_the_argument():
     other = build_mission("max_range", AC.with_cell("INR21700-50E"), nfe=NFE)
     with pytest.raises(CampaignError, match="another aircraft or cell"):
         campaign.add(other)
+
+
+def test_a_campaign_file_finds_its_mission_files_beside_it_from_any_folder(tmp_path, monkeypatch):
+    # a user's campaign composing a user's mission file, run from another working directory
+    folder = tmp_path / "project"
+    folder.mkdir()
+    (folder / "my_climb.py").write_text((Path(emodel.__file__).parents[1] / "missions" / "climb.py").read_text())
+    (folder / "camp.py").write_text(
+        "from emodel.topology.campaign import Campaign\n"
+        "def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=None, scheme=None, ncp=None):\n"
+        "    c = Campaign(aircraft, esc_model=esc_model)\n"
+        "    c.add('max_range', nfe=nfe)\n"
+        "    c.add('my_climb.py', name='climb', nfe=nfe)\n"
+        "    c.optimize('max_range')\n"
+        "    return c\n")
+    (folder / "bad.py").write_text(
+        "from emodel.topology.campaign import Campaign\n"
+        "def build(aircraft, **options):\n"
+        "    c = Campaign(aircraft)\n"
+        "    c.add('max_range')\n"
+        "    c.optimize('climb')\n"
+        "    return c\n")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    campaign = build_campaign(folder / "camp.py", AC, nfe=5)
+    assert list(campaign.missions) == ["max_range", "climb"]
+    assert campaign.recipes["climb"][0] == str(folder / "my_climb.py")   # absolute: workers rebuild it
+    with pytest.raises(MissionFileError, match=r"bad\.py: the campaign has no mission 'climb'"):
+        build_campaign(folder / "bad.py", AC)
 
 
 def small_aircraft_file(tmp_path, NS, NP):

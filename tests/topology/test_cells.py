@@ -100,6 +100,10 @@ def test_design_cells_is_the_best_of_each_cells_own_integer_optimum(mission, lim
     assert chosen["cell"] == best
     assert (chosen["NS"], chosen["NP"]) == (own[best].point["NS"], own[best].point["NP"])
     assert chosen["objective"]["value"] == pytest.approx(own[best].objective, rel=1e-6)
+    # the chosen design's checks, as the enumeration's own solve of that design gives them
+    enumerated = own[best].problem.results[(chosen["NS"], chosen["NP"])]
+    assert chosen["warnings"] == enumerated.warnings()
+    assert all(f"warning (chosen design): {w}" in out["report"] for w in chosen["warnings"])
     for row in j["cells"]:
         assert (row["status"] == "no design") == (own[row["cell"]] is None)
         if row["status"] == "pruned":
