@@ -269,7 +269,8 @@ class Result:
         return path
 
     def to_dict(self) -> dict:
-        out = {"status": self.status, "objective": self.objective}
+        out = {"status": self.status, "objective": self.objective, "aircraft": self.mission.aircraft.name,
+               "cell": self.mission.aircraft.cell.name}
         for k, v in self.summary.items():
             if k in ("status", "objective"):
                 continue
@@ -300,7 +301,8 @@ class Result:
         s = self.summary
         u = self.units
         lines = [f"status      {self.status}  ({self.message})",
-                 f"topology    NS = {s['NS']:g}, NP = {s['NP']:g}"]
+                 f"topology    NS = {s['NS']:g}, NP = {s['NP']:g} of cell {self.mission.aircraft.cell.name} "
+                 f"({self.mission.aircraft.name})"]
         o = self.objective
         if self.ok:
             lines += [

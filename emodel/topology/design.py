@@ -323,7 +323,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
             bound_json.update(value=float(bound), gap=abs(bound - objective) / max(abs(objective), 1e-12))
     effort = {"ipopt_runs": problem.ipopt_runs, "solves": problem.evaluations + len(candidates),
               "branch_and_bound_solves": bnb.nlp_solves, "polish_solves": bnb.polish_solves, "box_points": n_box}
-    out_json = {"mission": str(mission), "aircraft": ac.name, "esc_model": ms.esc_model,
+    out_json = {"mission": str(mission), "aircraft": ac.name, "cell": ac.cell.name, "esc_model": ms.esc_model,
                 "transcription": [{"phase": p.name, "scheme": p.scheme, "nfe": p.nfe, "ncp": p.ncp}
                                   for p in ms.phases],
                 "objective": {"name": info.label, "sense": info.sense, "units": info.units},
@@ -352,7 +352,7 @@ def _report(j, ms, integer_result):
     o = j["objective"]
     r, i, b, e = j["relaxed"], j["integer"], j["bound"], j["effort"]
     head = f"{o['sense']}imise {o['name']} [{o['units']}]"
-    lines = [f"mission {j['mission']} on {j['aircraft']} ({j['esc_model']} ESC model): {head}", "",
+    lines = [f"mission {j['mission']} on {j['aircraft']} (cell {j['cell']}, {j['esc_model']} ESC model): {head}", "",
              "|          | NS      | NP      | objective    | status |",
              "|----------|---------|---------|--------------|--------|"]
     if r["NS"] is not None:
