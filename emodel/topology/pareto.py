@@ -288,6 +288,10 @@ def _report(j):
         lines.append(f"{len(j['front'])} non-dominated designs; between the ends {a['name']} gives up "
                      f"{100 * abs(va[0] - va[1]) / abs(va[0]):.3g} % and {b['name']} "
                      f"{100 * abs(vb[0] - vb[1]) / abs(vb[0]):.3g} %")
+    if j["front"]:
+        lines.append("a design is on the front only if both missions fly it: each end is that mission's best "
+                     "such design, and a mission's own optimum (design --mission NAME) may lie where the other "
+                     "cannot fly")
     for c in j["cells"]:
         if c["status"] == "pruned":
             lines.append(f"cell {c['cell']} pruned: its ideal point is dominated by the front (heuristic bound)")
