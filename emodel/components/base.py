@@ -61,9 +61,16 @@ units = pyo.units
 
 def _cached_pint_registry():
     """Pyomo's units on a pint registry that caches its parsed definitions (pint's own
-    cache folder): 0.03 s instead of 0.22 s on every later start (measured here)."""
-    from pyomo.core.base.units_container import pint_module
+    cache folder): 0.03 s instead of 0.22 s on every later start (measured here).
 
+    Only while Pyomo's units have not been used yet: once a unit exists (the user's own
+    model built before ``import emodel``, or this module imported a second time), a new
+    registry would make pint refuse to combine old and new units, so Pyomo's stays."""
+    from pyomo.core.base import units_container
+
+    if type(units) is not units_container._DeferredUnitsSingleton:   # type(): no deferred import
+        return
+    pint_module = units_container.pint_module
     try:
         units.set_pint_registry(pint_module.UnitRegistry(cache_folder=":auto:"))
     except Exception:  # an unwritable cache folder, an older pint: Pyomo's default registry

@@ -309,3 +309,22 @@ def test_an_indexed_component_block_builds_each_element(ac):
     m.c = Cell([1, 2], params=ac.cell)
     assert m.c[1].I_B.value == ac.cell.I_curve and m.c[2].I_B is not m.c[1].I_B
     assert set(m.c[2].quantities()) == {"I_B", "U_B", "Q_B", "soc", "dod"}
+
+
+def test_pyomo_units_used_before_emodel_is_imported_still_work():
+    """A user's script that builds its own Pyomo model with units before ``import emodel``:
+    emodel keeps Pyomo's pint registry (a second registry would make pint refuse to mix the
+    two: 'Cannot operate with Unit and Unit of different registries'), and both work."""
+    import subprocess
+
+    script = (
+        "import pyomo.environ as pyo\n"
+        "m = pyo.ConcreteModel(); m.x = pyo.Var(units=pyo.units.m, initialize=2.0)\n"
+        "import emodel\n"
+        "from emodel.mission.library import build_mission\n"
+        "ms = build_mission('max_range', emodel.load_aircraft('bwb6'), NS=10, NP=6, nfe=5)\n"
+        "print(ms.solve().status, pyo.value(pyo.units.convert(m.x, pyo.units.km)))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["optimal", "0.002"]   # 2 m = 0.002 km
+    assert "Changing the pint registry" not in out.stderr
