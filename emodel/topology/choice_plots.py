@@ -13,6 +13,7 @@ from matplotlib.patches import Patch
 from emodel.topology.plots import _STYLE
 
 CHOSEN, SOLVED, BOUND = "#2166ac", "#92c5de", "white"
+OWN = "#b2182b"   # each mission's own optimum
 
 
 def plot_cells(j, path=None, *, title=None):
@@ -72,16 +73,33 @@ def plot_front(j, path=None, *, cloud=None, title=None):
         for p, x, y in zip(front, xs, ys):
             label = f"{p['NS']} x {p['NP']}" if len(cells) == 1 else f"{p['cell']} {p['NS']} x {p['NP']}"
             ax.annotate(label, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
-        for name, marker in ((na, "*"), (nb, "D")):
-            end = j["ends"].get(name)
-            if end is not None:
-                ax.scatter([end["objectives"][na]["value"]], [end["objectives"][nb]["value"]], s=90, marker=marker,
-                           facecolor="none", edgecolor="#b2182b", linewidth=1.0, zorder=4)
         handles, _ = ax.get_legend_handles_labels()
-        handles += [Line2D([], [], marker="*", linestyle="", markerfacecolor="none", markeredgecolor="#b2182b",
-                           markersize=9, label=f"best {na} alone"),
-                    Line2D([], [], marker="D", linestyle="", markerfacecolor="none", markeredgecolor="#b2182b",
-                           markersize=6, label=f"best {nb} alone")]
+        own_optima = j.get("own_optima", {})
+        for name, other, marker, size, line in ((na, nb, "*", 9, ax.axvline), (nb, na, "D", 6, ax.axhline)):
+            end, own = j["ends"].get(name), own_optima.get(name)
+            if end is None:
+                continue
+            ax.scatter([end["objectives"][na]["value"]], [end["objectives"][nb]["value"]], s=90, marker=marker,
+                       facecolor="none", edgecolor=OWN, linewidth=1.0, zorder=4)
+            alone = own is None or own["on_front"]
+            handles.append(Line2D([], [], marker=marker, linestyle="", markerfacecolor="none", markeredgecolor=OWN,
+                                  markersize=size, label=f"best {name} alone" if alone else
+                                  f"best {name} both missions fly"))
+            if alone:
+                continue
+            # the mission's own optimum lies off the front: the other mission cannot fly it (a line at
+            # its value), or it is dominated there (a point)
+            where = f"{own['NS']} x {own['NP']}" if len(cells) == 1 else f"{own['cell']} {own['NS']} x {own['NP']}"
+            value = own["objectives"][name]["value"]
+            if own["objectives"][other]["value"] is None:
+                line(value, color=OWN, linestyle="--", linewidth=0.8, zorder=1)
+                handles.append(Line2D([], [], color=OWN, linestyle="--", linewidth=0.8,
+                                      label=f"best {name} alone, {where} ({other} cannot fly it)"))
+            else:
+                there = own["objectives"][other]["value"]
+                ax.scatter(*((value, there) if name == na else (there, value)), s=60, marker="x", color=OWN, zorder=4)
+                handles.append(Line2D([], [], marker="x", linestyle="", color=OWN, markersize=6,
+                                      label=f"best {name} alone, {where}"))
         ax.legend(handles=handles, frameon=False, fontsize=7, loc="best")
         ax.set_xlabel(f"{na}: {a['objective']['name']} [{a['objective']['units']}] ({a['objective']['sense']})")
         ax.set_ylabel(f"{nb}: {b['objective']['name']} [{b['objective']['units']}] ({b['objective']['sense']})")

@@ -221,8 +221,31 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
         status[name] = "solved" if front.points else "infeasible"
         merged = non_dominated(merged + [{**p, "cell": name} for p in front.points], senses,
                                key=lambda p: [p["values"][m] for m in front.missions])
-    out = _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraft, some)
+    own = _own_optima(fronts, merged, list(some.missions), senses, backend, progress)
+    out = _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraft, some, own)
     return {"json": out, "report": _report(out), "fronts": fronts}
+
+
+def _own_optima(fronts, merged, keys, senses, backend, progress):
+    """Each mission's own integer optimum in the cell of its end of the front, by branch and bound
+    on its scorer (the mission alone within the limits, as ``design`` solves it; the scores the front
+    made are reused), and whether the other mission flies that design.  A front holds only designs
+    both missions fly, so a mission's own optimum can lie off the front."""
+    out = {}
+    for k, key in enumerate(keys):
+        if not merged:
+            break
+        sign = -1.0 if senses[k] == "max" else 1.0
+        end = min(merged, key=lambda p: sign * p["values"][key])
+        front = fronts[end["cell"]]
+        bnb = integer_design(front.scorers[key].ms, backend=backend, progress=progress, problem=front.scorers[key])
+        if bnb.point is None:
+            continue
+        point = {"NS": int(bnb.point["NS"]), "NP": int(bnb.point["NP"])}
+        other = front.scorers[keys[1 - k]].evaluate(point)
+        out[key] = {"cell": end["cell"], **point, "value": bnb.objective,
+                    "other": other.objective if other.ok else None}
+    return out
 
 
 def _label(mission) -> str:
@@ -231,7 +254,7 @@ def _label(mission) -> str:
     return Path(str(mission)).stem if str(mission).endswith(".py") else str(mission)
 
 
-def _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraft, some):
+def _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraft, some, own=None):
     keys = list(some.missions)
 
     def objectives(values):
@@ -246,6 +269,18 @@ def _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraf
             best = min(front, key=lambda p: (s * p["objectives"][n]["value"],
                                              sign[1 - k] * p["objectives"][names[1 - k]]["value"]))
             ends[n] = best
+    # each mission's own integer optimum: on the front when the other mission flies it (and then it
+    # is that mission's end), off it otherwise ('other' None: the other mission cannot fly it)
+    own_optima = {}
+    for k, (n, key) in enumerate(zip(names, keys)):
+        o = (own or {}).get(key)
+        if o is None:
+            continue
+        other = names[1 - k]
+        on_front = any((p["cell"], p["NS"], p["NP"]) == (o["cell"], o["NS"], o["NP"]) for p in front)
+        own_optima[n] = {"cell": o["cell"], "NS": o["NS"], "NP": o["NP"], "on_front": on_front,
+                         "objectives": {n: infos[k].as_dict(o["value"]),
+                                        other: infos[1 - k].as_dict(o["other"])}}
     per_cell = []
     for name, f in fronts.items():
         ideal = ideals.get(name)
@@ -263,8 +298,14 @@ def _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraf
     return {"missions": [{"name": n, "objective": {"name": i.label, "sense": i.sense, "units": i.units}}
                          for n, i in zip(names, infos)],
             "aircraft": aircraft.name, "esc_model": some.campaign.esc_model, "limits": limits.as_dict(),
-            "front": front, "ends": ends, "cells": per_cell, "method": METHOD, "certificate": CERTIFICATE,
+            "front": front, "ends": ends, "own_optima": own_optima, "cells": per_cell, "method": METHOD,
+            "certificate": CERTIFICATE,
             "effort": {"nlp_solves": total_solves, "ipopt_runs": total_runs}}
+
+
+def _end_label(j, name):
+    own = j.get("own_optima", {}).get(name)
+    return f"best {name}" if own is None or own["on_front"] else f"best {name} of the designs both fly"
 
 
 def _report(j):
@@ -277,7 +318,7 @@ def _report(j):
     for p in j["front"]:
         end = [n for n, e in j["ends"].items() if e is p]
         lines.append(f"| {p['cell']} | {p['NS']} x {p['NP']} | {p['objectives'][a['name']]['value']:.6g} | "
-                     f"{p['objectives'][b['name']]['value']:.6g} | {', '.join(f'best {n}' for n in end)} |")
+                     f"{p['objectives'][b['name']]['value']:.6g} | {', '.join(_end_label(j, n) for n in end)} |")
     lines.append("")
     if len(j["front"]) == 1:
         lines.append("one design is best for both missions: there is no trade-off in this box")
@@ -290,8 +331,16 @@ def _report(j):
                      f"{100 * abs(vb[0] - vb[1]) / abs(vb[0]):.3g} %")
     if j["front"]:
         lines.append("a design is on the front only if both missions fly it: each end is that mission's best "
-                     "such design, and a mission's own optimum (design --mission NAME) may lie where the other "
-                     "cannot fly")
+                     "such design")
+    for name, o in j.get("own_optima", {}).items():
+        if o["on_front"]:
+            continue
+        other = next(m["name"] for m in j["missions"] if m["name"] != name)
+        value = o["objectives"][name]
+        flies = ("which " + other + " cannot fly" if o["objectives"][other]["value"] is None else
+                 f"off the front ({other} {o['objectives'][other]['value']:.6g} there)")
+        lines.append(f"best {name} alone: {o['cell']} {o['NS']} x {o['NP']}, {value['value']:.6g} {value['units']}, "
+                     f"{flies}")
     for c in j["cells"]:
         if c["status"] == "pruned":
             lines.append(f"cell {c['cell']} pruned: its ideal point is dominated by the front (heuristic bound)")

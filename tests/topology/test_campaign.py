@@ -149,6 +149,39 @@ def test_pareto_front_is_the_non_dominated_set_of_a_full_sweep_and_its_ends_are_
         assert end["objectives"][name]["value"] == pytest.approx(own.objective, rel=1e-6)
     assert front[0]["objectives"]["max_range"] == {"name": "range x(t_f)", "sense": "max", "units": "m",
                                                    "value": pytest.approx(values[(front[0]["NS"], front[0]["NP"])][0])}
+    # both missions fly every design here, so each own optimum is on the front and is its end
+    for name, own in out["json"]["own_optima"].items():
+        assert own["on_front"] and (own["NS"], own["NP"]) == (out["json"]["ends"][name]["NS"],
+                                                              out["json"]["ends"][name]["NP"])
+
+
+def test_a_mission_optimum_the_other_cannot_fly_is_reported_off_the_front(tmp_path):
+    """Within 12.4 kg the range wants 6 cells in series and every remaining gram in parallel, but
+    with 6 x 40 and more the climb cannot be flown (its solve fails): the front's range end is the
+    best design both fly, and the report names max_range's own optimum and says the climb cannot fly
+    it.  Sources: the mission's own integer design under the same limit, and a fixed-design climb
+    solve at that design."""
+    from emodel.topology.choice_plots import plot_front
+    from emodel.topology.design import solve_fixed
+
+    ac = boxed(AC, (6, 7), (35, 42))
+    limits = PackLimits(max_mass=12.4)
+    out = pareto_front(ac, ["max_range", "climb"], nfe=NFE, limits=limits)
+    j = out["json"]
+    own = integer_target(within(build_mission("max_range", limits.aircraft(ac), nfe=NFE), limits), limits=limits)
+    alone = j["own_optima"]["max_range"]
+    assert (alone["NS"], alone["NP"]) == (own.point["NS"], own.point["NP"])
+    assert alone["objectives"]["max_range"]["value"] == pytest.approx(own.objective, rel=1e-6)
+    climb = build_mission("climb", limits.aircraft(ac), nfe=NFE)
+    assert not solve_fixed(climb, alone["NS"], alone["NP"])[0].ok
+    assert not alone["on_front"] and alone["objectives"]["climb"]["value"] is None
+    end = j["ends"]["max_range"]
+    assert end["objectives"]["max_range"]["value"] < alone["objectives"]["max_range"]["value"]
+    assert f"best max_range alone: NCR18650B {alone['NS']} x {alone['NP']}" in out["report"]
+    assert "which climb cannot fly" in out["report"] and "best max_range of the designs both fly" in out["report"]
+    fig = plot_front(j, tmp_path / "front.png")
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert f"best max_range alone, {alone['NS']} x {alone['NP']} (climb cannot fly it)" in labels
 
 
 def test_campaign_errors_name_the_mission_or_the_argument():
