@@ -22,10 +22,16 @@ def _positive_float(text):
     return value
 
 
+def _cell_names(text):
+    if not text.strip():
+        raise argparse.ArgumentTypeError("give 'all' or a comma list of catalogue cells, got an empty string")
+    return text
+
+
 def _cell_choice(p):
     from emodel.cli import _positive_int
 
-    p.add_argument("--cells", default=None, metavar="all|NAME,NAME",
+    p.add_argument("--cells", type=_cell_names, default=None, metavar="all|NAME,NAME",
                    help="choose the cell as well: 'all' catalogue cells or a comma list (emodel/data/cells.toml)")
     p.add_argument("--max-pack-mass", type=_positive_float, default=None, metavar="KG",
                    help="pack limit: mass of the cells, NS NP m_C (replaces the box's NP_max; sets NS NP <= N)")

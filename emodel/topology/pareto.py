@@ -113,16 +113,17 @@ class CellFront:
     """The front of one cell: its campaign, scorers, levels and points."""
 
     def __init__(self, aircraft, missions, transcription, *, esc_model, backend, limits):
-        first, second = missions
-        self.campaign = Campaign(aircraft, name=f"{first}_and_{second}", esc_model=esc_model)
+        self.campaign = Campaign(aircraft, name="_and_".join(_label(m) for m in missions), esc_model=esc_model)
+        keys = []   # the campaign's block names (a mission file's stem), which key everything below
         for name in missions:
             self.campaign.add(name, **transcription)
+            keys.append(list(self.campaign.missions)[-1])
         limits.constrain(self.campaign)
-        self.campaign.optimize(first)
+        self.campaign.optimize(keys[0])
         # each mission alone, within the limits, to score designs and to bound the cell's ideal point
-        self.scorers = {name: TargetProblem(within(standalone(self.campaign, name), limits), backend, limits)
-                        for name in missions}
-        self.missions, self.backend, self.limits = missions, backend, limits
+        self.scorers = {key: TargetProblem(within(standalone(self.campaign, key), limits), backend, limits)
+                        for key in keys}
+        self.missions, self.backend, self.limits = tuple(keys), backend, limits
         self.levels: list[dict] = []
         self.points: list[dict] = []
         self.root: dict = {}    # the root relaxation's values, carried from one level to the next

@@ -270,3 +270,25 @@ def test_cli_pareto_and_campaign(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "emodel", "pareto", "--missions", "max_range"], capture_output=True,
                          text=True, timeout=120)
     assert bad.returncode == 2 and "two different missions" in bad.stderr
+    bad = subprocess.run([sys.executable, "-m", "emodel", "design", "--mission", "climb", "--cells", ""],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "empty string" in bad.stderr and bad.stderr.count("\n") == 1
+
+
+def test_cli_pareto_of_a_users_mission_file(tmp_path):
+    """A user's mission file as one of the two missions: the same front as the ready mission it copies,
+    named by the file's stem."""
+    aircraft = small_aircraft_file(tmp_path, (12, 12), (15, 16))
+    mine = tmp_path / "my_climb.py"
+    mine.write_text((Path(emodel.__file__).parents[1] / "missions" / "climb.py").read_text())
+    fronts = []
+    for second in ("climb", str(mine)):
+        proc = subprocess.run([sys.executable, "-m", "emodel", "pareto", "--missions", f"max_range,{second}",
+                               "--nfe", "20", "--aircraft", str(aircraft), "--json", "--no-progress"],
+                              capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        fronts.append(json.loads(proc.stdout))
+    assert [m["name"] for m in fronts[1]["missions"]] == ["max_range", "my_climb"]
+    ready = [(p["NS"], p["NP"], p["objectives"]["climb"]["value"]) for p in fronts[0]["front"]]
+    users = [(p["NS"], p["NP"], p["objectives"]["my_climb"]["value"]) for p in fronts[1]["front"]]
+    assert users == ready
