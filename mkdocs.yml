@@ -96,7 +96,9 @@ nav:
       - guide/components.md
       - guide/limits.md
   - Formulation: MODEL.md
-  - What the model shows: results.md
+  - What the model shows:
+      - The paper's tasks: results.md
+      - Cells and campaigns: cells_and_campaigns.md
   - Findings: findings.md
   - Performance: performance.md
   - API reference:

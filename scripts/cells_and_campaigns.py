@@ -225,6 +225,12 @@ def part_pareto(args, record):
         print(f"\nrange end {ends['range_end']}: the climb loses {100 * ends['climb_loss_at_range_end']:.2f} %; "
               f"climb end {ends['climb_end']}: the range loses {100 * ends['range_loss_at_climb_end']:.2f} %; "
               f"least summed loss at {c['cell']} {c['NS']} x {c['NP']}")
+        for name, own in j.get("own_optima", {}).items():
+            if not own["on_front"]:
+                other = [o for o in own["objectives"] if o != name][0]
+                flies = "cannot be flown by " + other if own["objectives"][other]["value"] is None else "dominated"
+                print(f"{name} alone: {own['cell']} {own['NS']} x {own['NP']}, "
+                      f"{own['objectives'][name]['value']:.6g}, off the front ({flies})")
 
 
 def part_pareto_check(args, record):
