@@ -220,31 +220,49 @@ COMMANDS = {
 TARGETS = {"design --mission max_range": 5.0, "solve --mission max_range --ns 10 --np 6": 2.0}
 
 
-def _wall(command):
+def _wall(command, env=None):
     import subprocess
     import time
 
     t0 = time.perf_counter()
-    subprocess.run(command, check=True, capture_output=True)
+    subprocess.run(command, check=True, capture_output=True, env=env)
     return time.perf_counter() - t0
+
+
+def _environments():
+    """Python's default (compiled modules cached in __pycache__, as on a user's machine after the
+    first run) and, where this machine sets PYTHONDONTWRITEBYTECODE, that setting too: then every
+    start compiles emodel's own sources (an editable install has no cached bytecode), which pip
+    compiled ahead for the baseline's packages."""
+    import os
+
+    default = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    out = {"bytecode cached (Python's default)": default}
+    if os.environ.get("PYTHONDONTWRITEBYTECODE"):
+        out["PYTHONDONTWRITEBYTECODE=1 (this machine's setting)"] = dict(os.environ)
+    return out
 
 
 def part_main(args):
     print("## The main job against the import baseline (issue 12, target 1)\n")
-    best = {"baseline": float("inf"), **{name: float("inf") for name in COMMANDS}}
-    for _ in range(args.runs):   # interleaved, so that a busy moment hits every command alike
-        best["baseline"] = min(best["baseline"], _wall(BASELINE))
-        for name, command in COMMANDS.items():
-            best[name] = min(best[name], _wall(command))
-    base = best["baseline"]
-    print(f"Best of {args.runs} runs each, interleaved. Baseline `{' '.join(BASELINE[1:])}`: {base:.2f} s.\n")
-    print("| command | wall s | / baseline | target |")
-    print("|---|---|---|---|")
-    for name in COMMANDS:
-        target = TARGETS.get(name)
-        verdict = "-" if target is None else f"<= {target:g}x: {'met' if best[name] / base <= target else 'missed'}"
-        print(f"| `python -m emodel {name}` | {best[name]:.2f} | {best[name] / base:.1f} | {verdict} |")
-    print()
+    for label, env in _environments().items():
+        for command in (BASELINE, *COMMANDS.values()):   # warm-up: caches written, files in the page cache
+            _wall(command, env)
+        best = {"baseline": float("inf"), **{name: float("inf") for name in COMMANDS}}
+        for _ in range(args.runs):   # interleaved, so that a busy moment hits every command alike
+            best["baseline"] = min(best["baseline"], _wall(BASELINE, env))
+            for name, command in COMMANDS.items():
+                best[name] = min(best[name], _wall(command, env))
+        base = best["baseline"]
+        print(f"### {label}\n\nBest of {args.runs} runs each after one warm-up, interleaved. Baseline "
+              f"`{' '.join(BASELINE[1:])}`: {base:.2f} s.\n")
+        print("| command | wall s | / baseline | target |")
+        print("|---|---|---|---|")
+        for name in COMMANDS:
+            target = TARGETS.get(name)
+            verdict = "-" if target is None else f"<= {target:g}x: {'met' if best[name] / base <= target else 'missed'}"
+            print(f"| `python -m emodel {name}` | {best[name]:.2f} | {best[name] / base:.1f} | {verdict} |")
+        print()
 
 
 # ---------------------------------------------------------------------------
