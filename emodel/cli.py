@@ -350,7 +350,10 @@ def main(argv=None):
         args = build_parser().parse_args(argv)
         return _command(args.command)(args)
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        try:
+            print("interrupted", file=sys.stderr)
+        except BaseException:  # noqa: BLE001  (a second Ctrl-C, or stderr gone: end quietly all the same)
+            pass
         return 130
     except BrokenPipeError:
         # the reader went away (`describe | head`): end quietly, as a Unix tool does

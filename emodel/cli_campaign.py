@@ -155,6 +155,8 @@ def cmd_design_cells(args):
 
         plot_cells(out["json"], args.plot, title=f"{args.mission}: best design of each cell ({ac.name})")
     print(json.dumps(out["json"]) if args.json else out["report"])
+    if out["json"]["interrupted"]:
+        return 130   # as an interrupted command: the answer covers only the cells searched
     return 0 if out["json"]["chosen"] is not None else 1
 
 

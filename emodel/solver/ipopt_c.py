@@ -21,7 +21,9 @@ import ctypes
 import functools
 import os
 import re
+import signal
 import sys
+import threading
 from typing import Protocol
 
 import numpy as np
@@ -183,7 +185,19 @@ class Problem:
         zu = np.zeros(self.n) if mult_x_U is None else _as_c(mult_x_U).copy()
         self._exception = None
         sys.stdout.flush()  # IPOPT writes to the same file descriptor
-        status = self._lib.IpoptSolve(self._handle, _ptr(x), _ptr(g), _ptr(obj), _ptr(lam), _ptr(zl), _ptr(zu), None)
+        # Ctrl-C while IPOPT runs: a KeyboardInterrupt raised by Python's own handler can land on the
+        # entry of a ctypes callback, outside its try, where ctypes prints and drops it and IPOPT sees
+        # a failed evaluation (a wrong 'failed' point, the interrupt lost).  So the handler only
+        # records it; the next intermediate callback stops IPOPT and solve() raises it.
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGINT, self._interrupt)
+        try:
+            status = self._lib.IpoptSolve(self._handle, _ptr(x), _ptr(g), _ptr(obj), _ptr(lam), _ptr(zl), _ptr(zu),
+                                          None)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
         if self._exception is not None:
             exc, self._exception = self._exception, None
             raise exc
@@ -196,6 +210,10 @@ class Problem:
 
     def __del__(self):
         self.close()
+
+    def _interrupt(self, signum, frame):
+        if self._exception is None:
+            self._exception = KeyboardInterrupt()
 
     # -- C callbacks: exceptions are kept for solve() and turned into "failed" ---
     def _failed(self, exc):

@@ -60,7 +60,7 @@ class CellEntry:
     bound: object = None         # NodeResult of the relaxed optimum (after a branch and bound: tightened)
     first_bound: object = None   # the relaxed optimum the pruning decision used
     bnb: object = None           # BnBResult, None if pruned
-    status: str = "pending"      # chosen | solved | pruned | infeasible | no design
+    status: str = "pending"      # chosen | solved | pruned | infeasible | no design | interrupted
     message: str = ""
 
     @property
@@ -124,14 +124,23 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
     order = sorted([e for e in entries if e.problem is not None],
                    key=lambda e: (not e.bound.ok, sign * e.bound.objective if e.bound.ok else 0.0))
     best = None
-    for entry in order:
+    interrupted = []
+    for position, entry in enumerate(order):
         if prune and best is not None and entry.bound.ok and _better(best.objective, entry.bound.objective, sense,
                                                                      prune_margin):
             entry.status = "pruned"
             entry.message = (f"relaxed bound {entry.bound.objective:.6g} is more than {100 * prune_margin:g} % worse "
                              f"than {best.objective:.6g} ({best.cell.name})")
             continue
-        entry.bnb = integer_design(entry.problem.ms, backend=backend, progress=progress, problem=entry.problem)
+        try:
+            entry.bnb = integer_design(entry.problem.ms, backend=backend, progress=progress, problem=entry.problem)
+        except KeyboardInterrupt:
+            # Ctrl-C: keep the cells already searched, and say that the choice is among them only
+            interrupted = order[position:]
+            for e in interrupted:
+                e.bnb = None
+                e.status, e.message = "interrupted", "not searched: the run was interrupted (Ctrl-C)"
+            break
         if entry.bnb.point is None:
             entry.status, entry.message = "infeasible", f"no feasible integer design ({entry.bnb.status})"
             continue
@@ -157,6 +166,7 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
     out = _json(ranked, best, sense, limits, prune, prune_margin)
     if out["chosen"] is not None:
         out["chosen"]["warnings"] = warnings
+    out["interrupted"] = [e.cell.name for e in interrupted]
     return {"json": out, "report": _report(out), "entries": ranked}
 
 
@@ -246,6 +256,9 @@ def _report(j):
     o = j["objective"]
     lines = [f"{j['target']} on {j['aircraft']} ({j['esc_model']} ESC model): {o['sense']}imise {o['name']} "
              f"[{o['units']}] over the cell and NS x NP", ""]
+    if j.get("interrupted"):
+        lines += [f"INTERRUPTED (Ctrl-C): not searched: {', '.join(j['interrupted'])}; the choice below is among "
+                  "the searched cells only, not over the catalogue asked for", ""]
     stated = [f"{k} {v['value']:g} {v['units']}" for k, v in j["limits"].items() if v["value"] is not None]
     lines.append("pack limits: " + (", ".join(stated) if stated else "none stated (each cell in the aircraft's box)"))
     lines += ["", "| cell | box NS x NP | relaxed bound | relaxed NS, NP | integer NS x NP | objective | status | "

@@ -264,3 +264,32 @@ def test_an_exception_in_a_callback_stops_ipopt_and_is_raised():
         p.solve([0.0, 0.0])
     assert ev.iterations == 2
     p.close()
+
+
+def test_ctrl_c_during_ipopt_raises_keyboardinterrupt_and_restores_the_handler():
+    """A SIGINT that arrives while IPOPT runs (sent here from inside the first iteration's callback,
+    where a user's Ctrl-C lands) stops IPOPT at the next iteration and comes out of solve() as a
+    KeyboardInterrupt: never as a failed evaluation of the point (which ctypes would make of an
+    exception raised on a callback's entry), and Python's own handler is back afterwards."""
+    import os
+    import signal
+
+    class Interrupted(_Quadratic):
+        handlers = []
+
+        def intermediate(self, alg_mod, iter_count):
+            super().intermediate(alg_mod, iter_count)
+            if iter_count == 1:
+                # while IPOPT runs, SIGINT only records (Python's handler would raise wherever it lands)
+                self.handlers.append(signal.getsignal(signal.SIGINT))
+                os.kill(os.getpid(), signal.SIGINT)
+
+    before = signal.getsignal(signal.SIGINT)
+    ev = Interrupted()
+    p = _quadratic_problem(ev)
+    with pytest.raises(KeyboardInterrupt):
+        p.solve([0.0, 0.0])
+    assert ev.iterations <= 2
+    assert ev.handlers and ev.handlers[0] is not signal.default_int_handler and ev.handlers[0] is not before
+    assert signal.getsignal(signal.SIGINT) is before
+    p.close()

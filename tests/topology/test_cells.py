@@ -171,3 +171,33 @@ def test_cli_design_cells_json_and_plot(tmp_path):
         bad = subprocess.run([sys.executable, "-m", "emodel", "design", *argv], capture_output=True, text=True,
                              timeout=120)
         assert bad.returncode == 2 and message in bad.stderr and bad.stderr.count("\n") == 1, bad.stderr
+
+
+def test_an_interrupted_cell_search_keeps_the_cells_it_searched(monkeypatch):
+    """Ctrl-C during the second cell's branch and bound: the first cell's integer optimum is kept (as
+    that cell's own design gives it), the rest are marked 'interrupted', and the report says the
+    choice covers only the searched cells.  The interruption is raised where Ctrl-C would land, in
+    the second call of branch and bound; the solves themselves are real."""
+    import emodel.topology.cells as cells_module
+
+    ac = boxed(AC, (11, 12), (15, 16))
+    calls = []
+    real = cells_module.integer_design
+
+    def interrupted_second(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(cells_module, "integer_design", interrupted_second)
+    out = design_cells(lambda a: build_mission("max_range", a, nfe=NFE), ac, ["NCR18650B", "INR21700-50E"],
+                       prune=False)
+    j = out["json"]
+    searched = [r for r in j["cells"] if r["status"] in ("chosen", "solved")]
+    assert len(searched) == 1 and len(j["interrupted"]) == 1
+    assert next(r for r in j["cells"] if r["cell"] == j["interrupted"][0])["status"] == "interrupted"
+    own = _enumerated("max_range", ac, searched[0]["cell"], PackLimits())
+    assert j["chosen"]["cell"] == searched[0]["cell"]
+    assert j["chosen"]["objective"]["value"] == pytest.approx(own.objective, rel=1e-6)
+    assert out["report"].splitlines()[2].startswith(f"INTERRUPTED (Ctrl-C): not searched: {j['interrupted'][0]}")
