@@ -189,8 +189,11 @@ class Problem:
         # entry of a ctypes callback, outside its try, where ctypes prints and drops it and IPOPT sees
         # a failed evaluation (a wrong 'failed' point, the interrupt lost).  So the handler only
         # records it; the next intermediate callback stops IPOPT and solve() raises it.
+        # Only where SIGINT would raise (Python's default handler): a sweep worker ignores it, and a
+        # program's own handler stays its own.
         previous = None
-        if threading.current_thread() is threading.main_thread():
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
             previous = signal.signal(signal.SIGINT, self._interrupt)
         try:
             status = self._lib.IpoptSolve(self._handle, _ptr(x), _ptr(g), _ptr(obj), _ptr(lam), _ptr(zl), _ptr(zu),

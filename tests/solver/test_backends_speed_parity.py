@@ -293,3 +293,25 @@ def test_ctrl_c_during_ipopt_raises_keyboardinterrupt_and_restores_the_handler()
     assert ev.handlers and ev.handlers[0] is not signal.default_int_handler and ev.handlers[0] is not before
     assert signal.getsignal(signal.SIGINT) is before
     p.close()
+
+
+def test_an_ignored_sigint_stays_ignored_during_ipopt():
+    """A sweep worker ignores SIGINT (the parent handles Ctrl-C): IPOPT runs leave that as it is."""
+    import signal
+
+    class Watch(_Quadratic):
+        handlers = []
+
+        def intermediate(self, alg_mod, iter_count):
+            super().intermediate(alg_mod, iter_count)
+            self.handlers.append(signal.getsignal(signal.SIGINT))
+
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        ev = Watch()
+        p = _quadratic_problem(ev)
+        assert p.solve([0.0, 0.0])[0] == 0
+        p.close()
+        assert ev.handlers and all(h is signal.SIG_IGN for h in ev.handlers)
+    finally:
+        signal.signal(signal.SIGINT, before)

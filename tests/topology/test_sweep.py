@@ -353,6 +353,9 @@ def _start_blocking_sweep(tmp_path, jobs):
     out, started = tmp_path / "s.csv", tmp_path / "started"
     started.mkdir()
     script = (
+        # as in a terminal: a shell that starts a job in the background (CI under nohup ... &) makes
+        # it ignore SIGINT, and Python keeps that; Ctrl-C is what the SIGINT case tests
+        "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "import functools\n"
         "from emodel.topology import sweep\n"
         "from topology.problems import blocking_point\n"
