@@ -284,15 +284,19 @@ def test_ctrl_c_during_ipopt_raises_keyboardinterrupt_and_restores_the_handler()
                 self.handlers.append(signal.getsignal(signal.SIGINT))
                 os.kill(os.getpid(), signal.SIGINT)
 
-    before = signal.getsignal(signal.SIGINT)
-    ev = Interrupted()
-    p = _quadratic_problem(ev)
-    with pytest.raises(KeyboardInterrupt):
-        p.solve([0.0, 0.0])
-    assert ev.iterations <= 2
-    assert ev.handlers and ev.handlers[0] is not signal.default_int_handler and ev.handlers[0] is not before
-    assert signal.getsignal(signal.SIGINT) is before
-    p.close()
+    # as in a terminal (a background job, e.g. CI under nohup ... &, starts with SIGINT ignored)
+    launcher = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        ev = Interrupted()
+        p = _quadratic_problem(ev)
+        with pytest.raises(KeyboardInterrupt):
+            p.solve([0.0, 0.0])
+        assert ev.iterations <= 2
+        assert ev.handlers and ev.handlers[0] is not signal.default_int_handler
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        p.close()
+    finally:
+        signal.signal(signal.SIGINT, launcher)
 
 
 def test_an_ignored_sigint_stays_ignored_during_ipopt():
