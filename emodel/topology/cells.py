@@ -151,10 +151,7 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
     warnings = []
     if best is not None:
         best.status = "chosen"
-        key = tuple(int(best.bnb.point[name]) for name in best.problem.variables)
-        if key not in best.problem.results:   # a point branch and bound took from an integral relaxation
-            best.problem.evaluate(dict(best.bnb.point))
-        warnings = best.problem.results[key].warnings()   # its checks, as design reports them
+        warnings = best.problem.result_at(best.bnb.point).warnings()   # its checks, as design reports them
     def rank(e):   # integer optima first, then the bounds of pruned cells, then the rest
         if e.objective is not None:
             return (0, sign * e.objective)

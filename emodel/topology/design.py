@@ -206,6 +206,14 @@ class DesignProblem:
         node = self.evaluated[key] = _node(result, self)
         return node
 
+    def result_at(self, point):
+        """The Result of integer ``point``, evaluating it first if it was never evaluated (a point that
+        branch and bound took from a relaxation that came back integral has no Result of its own)."""
+        key = tuple(int(point[name]) for name in self.variables)
+        if key not in self.results:
+            self.evaluate(dict(point))
+        return self.results[key]
+
     def screen(self, point):
         return self._screened[(int(point["NS"]), int(point["NP"]))]
 
@@ -273,10 +281,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
 
     integer_result = None
     if bnb.point:
-        key = tuple(int(bnb.point[name]) for name in problem.variables)
-        if key not in problem.results:   # the point came from a relaxation that was integral: score it
-            problem.evaluate(dict(bnb.point))
-        integer_result = problem.results[key]
+        integer_result = problem.result_at(bnb.point)
         # Relaxed optimum, last start: the integer optimum with NS, NP freed (kept near the
         # start first; with IPOPT's defaults if that still ends worse than the integer point).
         for options in (NEAR_START, None):
