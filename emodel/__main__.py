@@ -1,5 +1,3 @@
-import sys
+from emodel.cli import run
 
-from emodel.cli import main
-
-sys.exit(main())
+run()

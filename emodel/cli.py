@@ -12,6 +12,7 @@ nor matplotlib until a table or a figure is asked for.
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import os
 import sys
@@ -124,6 +125,9 @@ def build_parser():
     p = sub.add_parser("design", help="relaxed and integer-optimal topology (NS, NP) for a mission: the main job")
     _common(p)
     p.add_argument("--plot", metavar="PNG", help="write the trajectories of the relaxed and the integer optimum")
+    p.add_argument("--jobs", type=_positive_int, default=None,
+                   help="point solves side by side (default: every core; 1: one after another; the results "
+                        "are the same)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     p = sub.add_parser("solve", help="solve one mission for one topology")
@@ -306,7 +310,7 @@ def cmd_design(args):
 
     ac = _aircraft(args)
     out = design(args.mission, ac, backend=args.backend, esc_model=args.esc_model, progress=not args.no_progress,
-                 plot=args.plot, **_transcription(args))
+                 plot=args.plot, jobs=args.jobs, **_transcription(args))
     print(json.dumps(out["json"]) if args.json else out["report"])
     return 0 if out["json"]["integer"]["NS"] is not None else 1
 
@@ -367,5 +371,28 @@ def main(argv=None):
         raise
 
 
+def run(argv=None):
+    """The command line's entry point (``emodel`` and ``python -m emodel``): :func:`main`, then an
+    exit that skips the interpreter's teardown.
+
+    Freeing a solved mission's Pyomo model and CasADi functions object by object took 0.5 s of the
+    main job's 5.6 s (measured: the end of ``main`` to the end of the process, 0.50 and 0.59 s;
+    0.03 s this way).  The output is flushed and the ``atexit`` handlers run (temporary folders,
+    logging, process pools), as at a normal exit; only the freeing of objects is skipped, as
+    mypy's command line does.  An exception that escapes :func:`main` (a bug) ends the normal
+    way, with its traceback; so does a run under a profiler or a tracer (``python -m cProfile``).
+    """
+    code = main(argv)
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        sys.exit(code)   # under a profiler or debugger, which write their reports at the normal exit
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, OSError, ValueError):   # the reader went away, or the stream is closed
+            pass
+    atexit._run_exitfuncs()
+    os._exit(0 if code is None else code if isinstance(code, int) else 1)   # as sys.exit(code) would
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -328,6 +328,15 @@ def design_topology(aircraft: Aircraft, mission: str = "max_range", *, margin: f
     continuous ones, clamped into the design box.  ``steady_*`` entries are the
     steady state of the rounded design at the final speed.
     """
+    import pandas as pd
+
+    return pd.Series(design_point(aircraft, mission, margin=margin, esc_model=esc_model,
+                                  max_iterations=max_iterations, tolerance=tolerance), dtype=object)
+
+
+def design_point(aircraft: Aircraft, mission: str = "max_range", *, margin: float = 0.1,
+                 esc_model=None, max_iterations: int = 50, tolerance: float = 1e-8) -> dict:
+    """:func:`design_topology` as a plain dict (no pandas)."""
     if mission not in aircraft.missions:
         raise KeyError(f"mission {mission!r} not in the aircraft file; it has: "
                        f"{', '.join(aircraft.missions) or 'none'}")
@@ -346,8 +355,8 @@ def design_topology(aircraft: Aircraft, mission: str = "max_range", *, margin: f
     V = math.nan
     converged = False
     for iteration in range(1, max_iterations + 1):
-        optimum = cruise_optimum(aircraft, NS=NS, NP=NP, h=h, Q_B=Q_start, capacity=capacity,
-                                 esc_model=esc_model)
+        optimum = cruise_point(aircraft, NS=NS, NP=NP, h=h, Q_B=Q_start, capacity=capacity,
+                               esc_model=esc_model)
         V = optimum["V"] if optimum["feasible"] else optimum["V_ideal"]
         V = min(max(V, aircraft.airframe.V_min), aircraft.airframe.V_max)
         s = _chain(aircraft, NS, NP, h, V, Q_end, esc_model)
@@ -360,10 +369,8 @@ def design_topology(aircraft: Aircraft, mission: str = "max_range", *, margin: f
             break
     NS_int = int(min(max(math.ceil(NS - 1e-9), box.NS_min), box.NS_max))
     NP_int = int(min(max(math.ceil(NP - 1e-9), box.NP_min), box.NP_max))
-    steady = steady_state(aircraft, NS=NS_int, NP=NP_int, h=h, V=V, Q_B=Q_end, esc_model=esc_model)
-    import pandas as pd
-
-    result = pd.Series(dict(mission=mission, NS=NS, NP=NP, NS_int=NS_int, NP_int=NP_int, V=V,
-                            h=h, Q_B=Q_start, capacity=capacity, margin=margin,
-                            iterations=iteration, converged=converged), dtype=object)
-    return pd.concat([result, steady.add_prefix("steady_")])
+    steady = steady_point(aircraft, NS=NS_int, NP=NP_int, h=h, V=V, Q_B=Q_end, esc_model=esc_model)
+    result = dict(mission=mission, NS=NS, NP=NP, NS_int=NS_int, NP_int=NP_int, V=V, h=h, Q_B=Q_start,
+                  capacity=capacity, margin=margin, iterations=iteration, converged=converged)
+    result.update({f"steady_{name}": value for name, value in steady.items()})
+    return result

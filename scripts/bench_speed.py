@@ -244,7 +244,12 @@ def _environments():
 
 
 def part_main(args):
+    import importlib.util
+
     print("## The main job against the import baseline (issue 12, target 1)\n")
+    dask = importlib.util.find_spec("dask") is not None
+    print(f"Environment: {sys.prefix}; dask {'installed' if dask else 'not installed'} "
+          f"({'the dask extra: pint, which Pyomo units need, then imports dask.base at every start' if dask else 'as the README sets a machine up'}).\n")
     for label, env in _environments().items():
         for command in (BASELINE, *COMMANDS.values()):   # warm-up: caches written, files in the page cache
             _wall(command, env)

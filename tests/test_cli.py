@@ -57,3 +57,27 @@ def test_bad_parameter_file_names_the_key(tmp_path):
     proc = run("solve", "--aircraft", str(bad), "--ns", "10", "--np", "6")
     assert proc.returncode == 2
     assert "cell.U_exp" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_the_quick_exit_flushes_output_runs_atexit_and_keeps_the_exit_code(tmp_path):
+    # emodel.cli.run ends with os._exit (no teardown): buffered output and atexit handlers must survive it
+    script = ("import atexit, sys, emodel.cli\n"
+              "atexit.register(lambda: print('atexit ran', file=sys.stderr))\n"
+              "print('x' * 100000, end='')\n"            # more than any buffer holds, unflushed
+              "emodel.cli.run(sys.argv[1:])\n")
+    ok = subprocess.run([sys.executable, "-c", script, "demo"], capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0 and "atexit ran" in ok.stderr
+    assert ok.stdout.startswith("x" * 100000) and "HS071" in ok.stdout
+    bad = subprocess.run([sys.executable, "-c", script, "design", "--jobs", "0"], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and "atexit ran" in bad.stderr
+
+
+def test_the_main_job_imports_neither_pandas_nor_matplotlib(tmp_path):
+    # the design path needs no table and no figure (issue 12: import only what a command needs)
+    script = ("import sys, json, emodel.cli\n"
+              "code = emodel.cli.main(['design', '--mission', 'max_range', '--nfe', '10', '--json', '--no-progress'])\n"
+              "print(json.dumps(sorted(m for m in ('pandas', 'matplotlib') if m in sys.modules)))\n")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout.splitlines()[-1]) == []

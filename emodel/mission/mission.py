@@ -484,6 +484,23 @@ class Mission:
             reason = diagnose.screen(self, *self._start)
             if reason is not None:
                 return Result.screened(self, reason, time.perf_counter() - t0)
+        result = self._result_of(self._solve_starts(backend, options, tee, initialize, restarts, t0))
+        if check_mesh and result.ok:
+            from emodel.mission.checks import mesh_history
+
+            result.set_mesh_check(mesh_history(self, result, tol=mesh_tol, max_refinements=max_refinements,
+                                               backend=backend, options=options))
+        return result
+
+    def solve_outcome(self, *, backend=None, options=None, tee=False, initialize=True, restarts=None) -> SolveOutcome:
+        """:meth:`solve` without the screen and the mesh check, up to the kept optimum, not yet loaded
+        into the model (``_result_of`` reads its Result): what a forked process hands back."""
+        self.objective  # noqa: B018  (raises if there is none)
+        self.discretize()
+        return self._solve_starts(backend, options, tee, initialize, restarts, time.perf_counter())
+
+    def _solve_starts(self, backend, options, tee, initialize, restarts, t0) -> SolveOutcome:
+        """The IPOPT runs of :meth:`solve` (its start, then each restart); the best kept, not yet loaded."""
         if initialize:
             self.initialize()
         opts = {**IPOPT_OPTIONS, **(options or {})}
@@ -504,16 +521,14 @@ class Mission:
             if _ok(r2) and (not _ok(best[0]) or _better(v2, best[2], self.sense)):
                 best = (r2, self.values(), v2, dict(self.model.dual.items()))
         res, values, _, duals = best
-        self.load_values(values)
-        self.model.dual.clear()
-        self.model.dual.update(duals)
-        result = Result.from_solve(self, res, iterations, time.perf_counter() - t0, ipopt_runs=runs)
-        if check_mesh and result.ok:
-            from emodel.mission.checks import mesh_history
+        return SolveOutcome(res, values, duals, iterations, runs, time.perf_counter() - t0)
 
-            result.set_mesh_check(mesh_history(self, result, tol=mesh_tol, max_refinements=max_refinements,
-                                               backend=backend, options=options))
-        return result
+    def _result_of(self, outcome: SolveOutcome) -> Result:
+        """Load the kept optimum's values and multipliers and read its :class:`Result`."""
+        self.load_values(outcome.values)
+        self.model.dual.clear()
+        self.model.dual.update(outcome.duals)
+        return Result.from_solve(self, outcome.res, outcome.iterations, outcome.seconds, ipopt_runs=outcome.runs)
 
     # -- warm starts ------------------------------------------------------------
     def _var_list(self):
@@ -542,6 +557,20 @@ class Mission:
         if file is not None:
             print(text, file=file)
         return text
+
+
+@dataclass
+class SolveOutcome:
+    """What :meth:`Mission.solve` keeps of its IPOPT runs before it reads a Result: the best run's
+    SolverResults, every variable's value and the constraint multipliers (by constraint), the
+    iterations and runs of all starts, and the seconds they took."""
+
+    res: object
+    values: np.ndarray
+    duals: dict
+    iterations: int
+    runs: int
+    seconds: float
 
 
 def _integrate_states(ph, start_values, skip):

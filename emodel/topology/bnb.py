@@ -35,12 +35,13 @@ import itertools
 import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from emodel.topology.progress import Progress, describe_point
 from emodel.topology.sweep import FAILED, OPTIMAL, SCREENED, sweep
+
+if TYPE_CHECKING:   # the node log becomes a table when it is read: the main job needs no pandas
+    import pandas as pd
 
 Bounds = Mapping[str, tuple[float, float]]
 Box = tuple[tuple[int, int], ...]
@@ -77,7 +78,8 @@ class BnBResult:
     ``'min'``, an upper bound for ``'max'``), ``gap`` is
     ``|objective - bound| / |objective|``.  ``nlp_solves`` counts calls of
     ``relax`` and ``evaluate``; cached and screened points are not solves.
-    ``nodes`` is the log, one row per node or point looked at.  ``status``
+    ``nodes`` is the log, one row per node or point looked at (a DataFrame,
+    made from ``node_rows`` when it is first read).  ``status``
     is ``'optimal'`` (search finished), ``'node_limit'``, ``'infeasible'``
     (no feasible point; also when the screen rules out the whole box),
     ``'failed'`` (the root relaxation failed and no point was found) or
@@ -91,10 +93,18 @@ class BnBResult:
     bound: float
     gap: float
     nlp_solves: int
-    nodes: pd.DataFrame
+    node_rows: list[dict] | pd.DataFrame
     relaxed: NodeResult | None
     status: str
     best: NodeResult | None = None
+
+    @property
+    def nodes(self) -> pd.DataFrame:
+        import pandas as pd
+
+        if not isinstance(self.node_rows, pd.DataFrame):
+            self.node_rows = pd.DataFrame(self.node_rows)
+        return self.node_rows
 
 
 def _integer_box(bounds: Bounds, tol: float) -> Box:
@@ -124,8 +134,11 @@ def _relative_gap(objective: float, bound: float) -> float:
 class _Search:
     """State of one branch-and-bound run; objectives kept as minimisation keys."""
 
-    def __init__(self, relax, evaluate, screen, names, sense, tol, integrality_tol, screen_limit, bar):
+    def __init__(self, relax, evaluate, screen, names, sense, tol, integrality_tol, screen_limit, bar,
+                 evaluate_many=None):
         self.relax, self.evaluate, self.screen = relax, evaluate, screen
+        self.evaluate_many = evaluate_many
+        self.prefetched: dict[tuple[int, ...], NodeResult] = {}
         self.names = list(names)
         self.sign = 1.0 if sense == "min" else -1.0
         self.tol, self.integrality_tol, self.screen_limit = tol, integrality_tol, screen_limit
@@ -164,12 +177,22 @@ class _Search:
         if reason:
             result, solved = NodeResult(SCREENED + reason, message=reason), False
         else:
-            result, solved = self.evaluate(self.as_dict(point), warm), True
+            result = self.prefetched.pop(point, None)
+            if result is None:
+                result = self.evaluate(self.as_dict(point), warm)
+            solved = True
             self.solves += 1
             if result.ok and not result.values:
                 result.values = dict(self.as_dict(point))
         self.point_cache[point] = result
         return result, solved
+
+    def prefetch(self, points: Iterable[tuple[int, ...]]) -> None:
+        """Evaluate at once (``evaluate_many``) the points that ``solve_point`` would solve."""
+        todo = [p for p in dict.fromkeys(points) if p not in self.point_cache and not self.screened(p)]
+        if self.evaluate_many is None or len(todo) < 2:
+            return
+        self.prefetched.update(zip(todo, self.evaluate_many([self.as_dict(p) for p in todo])))
 
     def solve_box(self, box: Box, warm: Any) -> tuple[NodeResult, bool]:
         if all(lo == hi for lo, hi in box):
@@ -274,6 +297,7 @@ def branch_and_bound(
     max_nodes: int = 1000,
     screen_limit: int = 4096,
     progress: bool = True,
+    evaluate_many: Callable[[list[dict[str, int]]], list[NodeResult]] | None = None,
 ) -> BnBResult:
     """The integer optimum of the problem ``relax`` relaxes, inside ``bounds``.
 
@@ -306,6 +330,11 @@ def branch_and_bound(
         counted); on reaching it the search stops with status ``'node_limit'``.
     progress:
         Progress bar on stderr (only when stderr is a terminal).
+    evaluate_many:
+        ``evaluate_many(points) -> [NodeResult, ...]``: ``evaluate`` at
+        several points at once, without warm starts (e.g. side by side); used
+        for the rounding candidates, which are evaluated before anything is
+        decided on them.  Must return what ``evaluate`` would.
     """
     if sense not in ("min", "max"):
         raise ValueError(f"sense must be 'min' or 'max', not {sense!r}")
@@ -314,7 +343,7 @@ def branch_and_bound(
     if evaluate is None:
         evaluate = lambda point, warm: _relax_fixed(relax, point, warm)  # noqa: E731
     bar = Progress(1, "branch-and-bound", enabled=progress)
-    search = _Search(relax, evaluate, screen, names, sense, tol, integrality_tol, screen_limit, bar)
+    search = _Search(relax, evaluate, screen, names, sense, tol, integrality_tol, screen_limit, bar, evaluate_many)
     heap: list = []
     status = "optimal"
     relaxed = None
@@ -337,6 +366,7 @@ def branch_and_bound(
                      for name in names]
             candidates = sorted(itertools.product(*sides),
                                 key=lambda p: sum((v - values[n]) ** 2 for n, v in zip(names, p)))
+            search.prefetch(candidates)
             for point in candidates:
                 search.try_point("rounding", point, relaxed.warm, parent=root, depth=1)
             for child in search.children(root_box, relaxed, root, 0):
@@ -385,7 +415,7 @@ def branch_and_bound(
         bar.total = len(search.log) + len(heap)
 
     bar.close()
-    nodes = pd.DataFrame(search.log)
+    nodes = search.log
     if relaxed is not None and not relaxed.ok:
         # Without a root relaxation nothing bounds the optimum; given points may still be feasible.
         status, bound_key = (relaxed.status if search.best_point is None else "no_bound"), math.nan
@@ -440,6 +470,8 @@ def enumerate_box(
     grid = {name: range(lo, hi + 1) for name, (lo, hi) in zip(names, box)}
     table = sweep(_EvaluateAsRow(evaluate), grid, jobs=jobs, executor=executor, progress=progress,
                   screen=screen, sense=sense)
+    import pandas as pd
+
     nodes = pd.DataFrame({"node": range(len(table)), "kind": "point"})
     for name in names:
         nodes[f"{name}_lo"] = nodes[f"{name}_hi"] = nodes[name] = table[name].to_numpy()

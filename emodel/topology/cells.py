@@ -91,12 +91,12 @@ def _tightened(entry):
 
 
 def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=True, prune_margin=PRUNE_MARGIN,
-                 progress=False):
+                 progress=False, jobs=1):
     """The best (cell, NS, NP): ``build(aircraft)`` gives the Mission or Campaign to design for an
     aircraft (its mesh chosen), ``cells`` are catalogue names or Cells.  A cell is pruned when its
     relaxed bound is worse than the best integer objective so far by more than ``prune_margin``
     (relative).  Returns a dict with 'json', 'report' and 'entries' (one CellEntry per cell, best
-    first)."""
+    first).  ``jobs``: point solves side by side (see emodel.topology.forked; the same results)."""
     from emodel.params import load_cell
 
     limits = limits or PackLimits()
@@ -113,7 +113,7 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
             continue
         target = limited(build, ac, limits)
         entry.aircraft = target.aircraft
-        entry.problem = TargetProblem(target, backend, limits)
+        entry.problem = TargetProblem(target, backend, limits, jobs)
         entry.bound = entry.first_bound = relaxed_bound(entry.problem)
         entries.append(entry)
 

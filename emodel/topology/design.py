@@ -111,8 +111,8 @@ class DesignProblem:
     up to three: warm start, steady start, climb-and-glide start).
     """
 
-    def __init__(self, ms, backend):
-        self.ms, self.backend = ms, backend
+    def __init__(self, ms, backend, jobs=1):
+        self.ms, self.backend, self.jobs = ms, backend, jobs
         self.h0, self.Q0 = ms._start
         ms.free_topology()
         self.variables = integer_variables(ms)
@@ -140,16 +140,17 @@ class DesignProblem:
         better = (lambda a, b: a > b) if sense == "max" else (lambda a, b: a < b)
         while True:
             best = None
+            neighbours = []
             for name in point:
                 for step in (1, -1):
                     cand = dict(point)
                     cand[name] += step
                     lo, hi = self.box[name]
-                    if not lo <= cand[name] <= hi or self.screen(cand) is not None:
-                        continue
-                    node = self.evaluate(cand)
-                    if node.ok and better(node.objective, objective) and (best is None or better(node.objective, best[1])):
-                        best = (cand, node.objective)
+                    if lo <= cand[name] <= hi and self.screen(cand) is None:
+                        neighbours.append(cand)
+            for cand, node in zip(neighbours, self.evaluate_many(neighbours)):
+                if node.ok and better(node.objective, objective) and (best is None or better(node.objective, best[1])):
+                    best = (cand, node.objective)
             if best is None:
                 return point, objective
             point, objective = best
@@ -192,19 +193,35 @@ class DesignProblem:
         depends on the start, and a deterministic evaluation makes every method
         (branch and bound, enumeration, sweeps without warm start) score a point alike.
         """
-        key = tuple(int(point[name]) for name in self.variables)
-        cached = self.evaluated.get(key)
-        if cached is not None:
-            return cached
-        for name, v in self.variables.items():
-            if name not in ("NS", "NP"):
-                v.fix(int(point[name]))
-        result, runs = solve_fixed(self.ms, key[0], key[1], None, backend=self.backend)
-        self.ipopt_runs += runs
-        self.evaluations += 1
-        self.results[key] = result
-        node = self.evaluated[key] = _node(result, self)
-        return node
+        return self.evaluate_many([point])[0]
+
+    def _key(self, point):
+        return tuple(int(point[name]) for name in self.variables)
+
+    def _fix(self, key):
+        """The task's preparation: the integer variables fixed at ``key``."""
+        def prepare(ms):
+            for (name, v), value in zip(self.variables.items(), key):
+                if name not in ("NS", "NP"):
+                    v.fix(value)
+            ms.fix_topology(NS=key[0], NP=key[1])
+        return prepare
+
+    def evaluate_many(self, points):
+        """:meth:`evaluate` at each point (a list of NodeResults), the points not yet evaluated solved
+        side by side, ``jobs`` at once (emodel.topology.forked: the same results as one by one)."""
+        from emodel.topology.forked import solve_each
+
+        if type(self).evaluate is not DesignProblem.evaluate:   # a subclass scores points its own way
+            return [self.evaluate(point) for point in points]
+        todo = list(dict.fromkeys(key for key in map(self._key, points) if key not in self.evaluated))
+        results = solve_each(self.ms, [(self._fix(key), {"backend": self.backend}) for key in todo], self.jobs)
+        for key, result in zip(todo, results):
+            self.ipopt_runs += result.ipopt_runs
+            self.evaluations += 1
+            self.results[key] = result
+            self.evaluated[key] = _node(result, self)
+        return [self.evaluated[key] for key in map(self._key, points)]
 
     def result_at(self, point):
         """The Result of integer ``point``, evaluating it first if it was never evaluated (a point that
@@ -229,7 +246,7 @@ def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, prob
         result.problem, result.polish_solves = problem, 0
         return result
     result = branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
-                              progress=progress)
+                              progress=progress, evaluate_many=problem.evaluate_many)
     result.polish_solves = 0
     result.problem = problem
     if result.point:
@@ -250,26 +267,28 @@ def _better(a, b, sense):
 
 
 def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend=None, esc_model=None,
-           progress=True, plot=None):
+           progress=True, plot=None, jobs=None):
     """The main job: the relaxed optimum (best of several starts), the integer optimum,
     their gap, the IPOPT runs spent, and a report.  Returns a dict with 'json' and
-    'report' (text), and the Results of both optima."""
+    'report' (text), and the Results of both optima.  ``jobs``: point solves side by side
+    (default: every core this process may use; 1: one after another, with the same results)."""
     from emodel.mission.library import build_mission
     from emodel.params import load_aircraft
-    from emodel.steady import design_topology
+    from emodel.steady import design_point
+    from emodel.topology.forked import available_jobs
 
     ac = aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)
     ms = build_mission(mission, ac, esc_model=esc_model, nfe=nfe, scheme=scheme, ncp=ncp)
     sense = ms.sense
     info = ms.objective_info
-    problem = DesignProblem(ms, backend)
+    problem = DesignProblem(ms, backend, jobs=available_jobs() if jobs is None else jobs)
 
     # Relaxed optimum, first start: the paper's design method (MODEL.md s.10), as the
     # relaxation of the whole box that branch and bound solves first.
     candidates = []
     try:
-        guess = design_topology(ac, mission=ms.source if ms.source in ac.missions else "max_range",
-                                esc_model=esc_model)
+        guess = design_point(ac, mission=ms.source if ms.source in ac.missions else "max_range",
+                             esc_model=esc_model)
         problem.root_start = (float(guess["NS"]), float(guess["NP"]))
     except (KeyError, ValueError):
         pass   # the centre of the box
@@ -327,7 +346,8 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
             bound = best[1].summary["objective"]
             bound_json.update(value=float(bound), gap=abs(bound - objective) / max(abs(objective), 1e-12))
     effort = {"ipopt_runs": problem.ipopt_runs, "solves": problem.evaluations + len(candidates),
-              "branch_and_bound_solves": bnb.nlp_solves, "polish_solves": bnb.polish_solves, "box_points": n_box}
+              "branch_and_bound_solves": bnb.nlp_solves, "polish_solves": bnb.polish_solves, "box_points": n_box,
+              "jobs": problem.jobs}
     out_json = {"mission": str(mission), "aircraft": ac.name, "cell": ac.cell.name, "esc_model": ms.esc_model,
                 "transcription": [{"phase": p.name, "scheme": p.scheme, "nfe": p.nfe, "ncp": p.ncp}
                                   for p in ms.phases],
@@ -376,7 +396,7 @@ def _report(j, ms, integer_result):
                      "integrality); not a certified bound: the trajectory NLP is nonconvex (local optima)")
     lines.append(f"effort: {e['ipopt_runs']} IPOPT runs in {e['solves']} solves ({e['branch_and_bound_solves']} in "
                  f"branch and bound, {e['polish_solves']} of them in the integer polish) against "
-                 f"{e['box_points']} points in the box")
+                 f"{e['box_points']} points in the box" + (f"; point solves {e['jobs']} side by side" if e["jobs"] > 1 else ""))
     if integer_result is not None:
         for w in integer_result.warnings():
             lines.append(f"warning (integer optimum): {w}")

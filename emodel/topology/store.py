@@ -72,16 +72,19 @@ import math
 import numbers
 import os
 import re
+import sys
 import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from urllib.parse import quote
 
 import numpy as np
-import pandas as pd
 
 from emodel.topology.progress import describe_point
+
+if TYPE_CHECKING:   # pandas is imported where a table is made: the main job (design) needs none
+    import pandas as pd
 
 FORMAT = 1
 MAGIC = "# emodel-sweep "
@@ -107,7 +110,9 @@ class SweepFileError(ValueError):
 
 
 def _missing(value: Any) -> bool:
-    return value is None or value is pd.NA or (isinstance(value, float | np.floating) and math.isnan(value))
+    pandas = sys.modules.get("pandas")   # pd.NA exists only once pandas is imported
+    return (value is None or (pandas is not None and value is pandas.NA)
+            or (isinstance(value, float | np.floating) and math.isnan(value)))
 
 
 def _kind_of(value: Any) -> str:
@@ -269,6 +274,8 @@ class Columns:
 
     def frame(self, rows: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         """The rows as a DataFrame with one dtype per column type (Int64 for integers that may have gaps)."""
+        import pandas as pd
+
         rows = list(rows)
         return pd.DataFrame({
             name: pd.Series([_cast(row.get(name), kind) for row in rows],
@@ -426,6 +433,8 @@ def _read(path: Path) -> _Contents:
     try:
         if not _is_parquet(path):
             return _read_csv(path)
+        import pandas as pd
+
         table = pd.read_parquet(path)
     except OSError as exc:
         raise _unusable(path, exc) from None

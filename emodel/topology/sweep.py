@@ -40,9 +40,7 @@ import os
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, wait
-from typing import Any
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from emodel.topology.pool import worker_pool
 from emodel.topology.progress import Progress, describe_point
@@ -60,6 +58,9 @@ from emodel.topology.store import (
     load_solution,
     read_sweep,
 )
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["FAILED", "OPTIMAL", "SCREENED", "SweepFileError", "grid_points", "load_solution", "read_sweep",
            "solve_one", "sweep"]

@@ -25,8 +25,8 @@ class TargetProblem(DesignProblem):
     """A DesignProblem whose screen also applies the pack limits and, for a campaign, checks that
     every mission can fly steadily at its start (``Campaign.screen_point``)."""
 
-    def __init__(self, target, backend=None, limits=None):
-        super().__init__(target, backend)
+    def __init__(self, target, backend=None, limits=None, jobs=1):
+        super().__init__(target, backend, jobs)
         self.limits = limits or PackLimits()
 
     def relax(self, bounds, warm):
@@ -99,7 +99,7 @@ def relaxed_bound(problem) -> NodeResult:
     for the branch and bound) with NS, NP freed, which can only improve on that point.  A local
     optimum of a nonconvex NLP: a heuristic bound (see emodel.topology.design).
     """
-    from emodel.steady import design_topology
+    from emodel.steady import design_point
 
     target, box = problem.ms, problem.box
     (ns_lo, ns_hi), (np_lo, np_hi) = box["NS"], box["NP"]
@@ -107,8 +107,8 @@ def relaxed_bound(problem) -> NodeResult:
     source = _first_source(target)
     ac = target.aircraft
     try:
-        guess = design_topology(ac, mission=source if source in ac.missions else "max_range",
-                                esc_model=target.esc_model)
+        guess = design_point(ac, mission=source if source in ac.missions else "max_range",
+                             esc_model=target.esc_model)
         starts.append((min(max(float(guess["NS"]), ns_lo), ns_hi), min(max(float(guess["NP"]), np_lo), np_hi)))
     except (KeyError, ValueError):
         pass

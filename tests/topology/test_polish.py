@@ -25,6 +25,7 @@ class Deceptive:
     """The DesignProblem interface integer_design uses, on Quadratic, with the real polish."""
 
     polish = DesignProblem.polish
+    evaluate_many = DesignProblem.evaluate_many   # with its own evaluate: one point after another
 
     def __init__(self, quadratic, trap=(6, 8), box=BOX):
         self.quadratic, self.trap, self.box = quadratic, trap, dict(box)

@@ -1,0 +1,166 @@
+"""Independent solves of one mission side by side, in forked copies of this process.
+
+Branch and bound's rounding candidates and each round of the integer polish
+are solves of one mission at several integer points that do not depend on one
+another (a point's solve starts from its own steady-state guess).
+:func:`solve_each` runs up to ``jobs`` of them at once: the first of each
+batch here, the others each in a child made by ``fork``, which starts as an
+exact copy of this process (the model, its translations, every setting), so
+nothing has to be sent to it and it computes what this process would have.
+A child hands back what :meth:`Mission.solve_outcome` keeps (the best run's
+SolverResults, every variable's value, the multipliers by constraint
+position); this process loads it and reads the Result itself, in task order,
+so the model ends as after the tasks one after another.
+
+Safety: only on Linux, only from a process with no other Python thread (a
+fork copies a lock another thread holds), and any child that fails, dies or
+hands back nothing usable has its task solved again here: the parallel path
+can be slower than the sequential one, never different.  Children ignore
+Ctrl-C (the parent decides), die with the parent (``PR_SET_PDEATHSIG``) and
+are killed and reaped if the parent stops early.
+
+Measured (``scripts/bench_speed.py --part main``, two cores): the main job's
+8 point solves in 4 batches of two.
+"""
+from __future__ import annotations
+
+import gc
+import os
+import pickle
+import signal
+import sys
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import pyomo.environ as pyo
+
+from emodel.topology.pool import _die_with_parent
+
+Task = tuple[Callable[[Any], None], Mapping[str, Any]]   # (prepare(ms), keyword arguments of solve_outcome)
+
+
+def available_jobs() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:   # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def can_fork() -> bool:
+    return sys.platform.startswith("linux") and threading.active_count() == 1
+
+
+def _constraints(ms) -> list:
+    return list(ms.model.component_data_objects(pyo.Constraint, descend_into=True))
+
+
+def _child(ms, task: Task, write_fd: int, parent: int) -> None:
+    """In the forked child: solve the task, write the pickled outcome, and end without cleanup."""
+    try:
+        gc.disable()   # a short life: nothing to collect, and no page of the parent's objects touched for it
+        _die_with_parent(parent, "fork")
+        prepare, kwargs = task
+        prepare(ms)
+        outcome = ms.solve_outcome(**kwargs)
+        position = {id(c): k for k, c in enumerate(_constraints(ms))}
+        outcome.duals = {position[id(c)]: value for c, value in outcome.duals.items()}
+        data = pickle.dumps(("ok", outcome), protocol=pickle.HIGHEST_PROTOCOL)
+    except BaseException as exc:  # noqa: BLE001  (whatever happens, the parent redoes the task)
+        data = pickle.dumps(("error", repr(exc)))
+    try:
+        with os.fdopen(write_fd, "wb") as stream:
+            stream.write(data)
+    finally:
+        os._exit(0)   # no atexit handler, no flushing of the parent's buffers, no teardown
+
+
+def _start(ms, task: Task) -> tuple[int, int] | None:
+    read_fd, write_fd = os.pipe()
+    parent = os.getpid()
+    try:
+        pid = os.fork()
+    except OSError:
+        os.close(read_fd)
+        os.close(write_fd)
+        return None
+    if pid == 0:
+        os.close(read_fd)
+        _child(ms, task, write_fd, parent)
+    os.close(write_fd)
+    return pid, read_fd
+
+
+def _collect(pid: int, read_fd: int):
+    """The child's outcome (None if it failed); the child is reaped."""
+    try:
+        with os.fdopen(read_fd, "rb") as stream:
+            data = stream.read()
+    finally:
+        os.waitpid(pid, 0)
+    try:
+        kind, outcome = pickle.loads(data)
+    except Exception:  # noqa: BLE001  (a child that died before it wrote)
+        return None
+    return outcome if kind == "ok" else None
+
+
+def _stop(children) -> None:
+    for pid, read_fd in children:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        try:
+            os.close(read_fd)
+        except OSError:
+            pass
+        try:
+            os.waitpid(pid, 0)
+        except ChildProcessError:
+            pass
+
+
+def _solve_here(ms, task: Task):
+    prepare, kwargs = task
+    prepare(ms)
+    return ms.solve(screen=False, **kwargs)
+
+
+def solve_each(ms, tasks: Sequence[Task], jobs: int = 1) -> list:
+    """The Result of each task (``prepare(ms)``, then the solve), in order, up to ``jobs`` at once.
+
+    Equal to ``[prepare(ms) and ms.solve(screen=False, **kwargs) for ...]`` one after another, on
+    the condition that makes them independent: each task's solve starts from what ``prepare`` and
+    the solve's own initialisation set, not from the previous task's solution.
+    """
+    if jobs <= 1 or len(tasks) <= 1 or not can_fork() or not hasattr(ms, "solve_outcome"):   # (a Campaign: one by one)
+        return [_solve_here(ms, task) for task in tasks]
+    ms.discretize()   # once, before the copies
+    results = []
+    for first in range(0, len(tasks), jobs):
+        batch = tasks[first:first + jobs]
+        # a forked copy shares this process's memory until either side writes a page; the cycle
+        # collector writes to every object it scans, so the objects that exist now are frozen out of
+        # its scans while the copies run (fewer pages copied on both sides)
+        gc.freeze()
+        started = [(_start(ms, task), task) for task in batch[1:]]
+        children = [child for child, _ in started if child is not None]
+        try:
+            results.append(_solve_here(ms, batch[0]))
+            for child, task in started:
+                outcome = None if child is None else _collect(*child)
+                if child is not None:
+                    children.remove(child)
+                if outcome is None:
+                    results.append(_solve_here(ms, task))
+                    continue
+                task[0](ms)
+                constraints = _constraints(ms)
+                outcome.duals = {constraints[k]: value for k, value in outcome.duals.items()}
+                results.append(ms._result_of(outcome))
+        finally:
+            _stop(children)
+            gc.unfreeze()
+    return results
