@@ -85,7 +85,10 @@ def _advance_ratio(fan, c):
         lo = np.where(value > 0, J, lo)
         hi = np.where(value > 0, hi, J)
         newton = J - value / dg(J)
-        J_new = np.where((newton > lo) & (newton < hi), newton, 0.5 * (lo + hi))
+        # inside the bracket, its ends included: at the root Newton stays where it is, which is an end
+        # of the bracket (a strict test sent that step to the bisection, and the converged root was
+        # bisected away until the bracket was 1e-14 wide: 46 steps instead of 3-5, measured)
+        J_new = np.where((newton >= lo) & (newton <= hi), newton, 0.5 * (lo + hi))
         converged = np.all(np.abs(J_new - J) < 1e-14)
         J = J_new
         if converged:

@@ -75,6 +75,14 @@ def translated(model, eliminate: bool = True) -> PyomoNLP:
     return nlp
 
 
+def prepare(model, backend=None) -> None:
+    """Translate ``model`` (and build the derivatives its backend's callbacks need) ahead of a solve, so
+    that other work can run meanwhile; the solve then finds both in the cache."""
+    nlp = translated(model)
+    if (backend or DEFAULT_BACKEND) in CALLBACK_BACKENDS:
+        nlp.functions().build_derivatives()
+
+
 def forget(model):
     """Drop the cached translation of ``model`` (after a change ``is_current`` cannot see,
     such as a named Expression given a new value)."""

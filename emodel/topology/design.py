@@ -260,6 +260,17 @@ def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, prob
     return result
 
 
+def _checks_in_child(result):
+    """A forked child computing ``result``'s checks (emodel.topology.forked), or None."""
+    from emodel.topology.forked import in_child
+
+    def work():
+        result.checks  # noqa: B018  (computes and keeps them)
+        return result._checks
+
+    return in_child(work) if result.ok else None
+
+
 def _better(a, b, sense):
     if b is None:
         return True
@@ -275,7 +286,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     from emodel.mission.library import build_mission
     from emodel.params import load_aircraft
     from emodel.steady import design_point
-    from emodel.topology.forked import available_jobs
+    from emodel.topology.forked import available_jobs, in_child
 
     ac = aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)
     ms = build_mission(mission, ac, esc_model=esc_model, nfe=nfe, scheme=scheme, ncp=ncp)
@@ -286,9 +297,18 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     # Relaxed optimum, first start: the paper's design method (MODEL.md s.10), as the
     # relaxation of the whole box that branch and bound solves first.
     candidates = []
+    source = ms.source if ms.source in ac.missions else "max_range"
+    # the design method (steady flight, numpy) in a forked copy while the relaxation is translated here
+    guessing = in_child(lambda: design_point(ac, mission=source, esc_model=esc_model)) if problem.jobs > 1 else None
+    if guessing is not None:
+        from emodel.solver.plugin import prepare
+
+        ms.discretize()
+        prepare(ms.model, backend)
     try:
-        guess = design_point(ac, mission=ms.source if ms.source in ac.missions else "max_range",
-                             esc_model=esc_model)
+        guess = guessing.result() if guessing is not None else None
+        if guess is None:   # one after another, or the copy failed (a bad mission table raises here)
+            guess = design_point(ac, mission=source, esc_model=esc_model)
         problem.root_start = (float(guess["NS"]), float(guess["NP"]))
     except (KeyError, ValueError):
         pass   # the centre of the box
@@ -298,18 +318,32 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         where = "the design method's steady-state guess" if problem.root_start else "the centre of the box"
         candidates.append((f"{where} (branch and bound's root)", root, root._values))
 
-    integer_result = None
+    integer_result, checking = None, None
     if bnb.point:
         integer_result = problem.result_at(bnb.point)
-        # Relaxed optimum, last start: the integer optimum with NS, NP freed (kept near the
-        # start first; with IPOPT's defaults if that still ends worse than the integer point).
-        for options in (NEAR_START, None):
-            freed, runs = relaxed_design(ms, warm=integer_result._values, backend=backend, options=options)
-            problem.ipopt_runs += runs
-            if freed.ok:
-                candidates.append(("the integer optimum's trajectory with NS, NP freed", freed, ms.values()))
-                if not _better(integer_result.summary["objective"], freed.summary["objective"], sense):
-                    break
+        # the report's checks of the integer optimum (a re-simulation, ...) in a forked copy, while
+        # the relaxed starts below run here: they read only the Result's own values
+        checking = _checks_in_child(integer_result) if problem.jobs > 1 else None
+        try:
+            # Relaxed optimum, last start: the integer optimum with NS, NP freed (kept near the
+            # start first; with IPOPT's defaults if that still ends worse than the integer point).
+            for options in (NEAR_START, None):
+                freed, runs = relaxed_design(ms, warm=integer_result._values, backend=backend, options=options)
+                problem.ipopt_runs += runs
+                if freed.ok:
+                    candidates.append(("the integer optimum's trajectory with NS, NP freed", freed, ms.values()))
+                    if not _better(integer_result.summary["objective"], freed.summary["objective"], sense):
+                        break
+        except BaseException:
+            if checking is not None:
+                checking.stop()
+            raise
+
+    if integer_result is not None and checking is not None:
+        checks = checking.result()
+        checking = None
+        if checks is not None and integer_result._checks is None:
+            integer_result._checks = checks
 
     best = None
     for label, result, values in candidates:

@@ -24,6 +24,7 @@ Measured (``scripts/bench_speed.py --part main``, two cores): the main job's
 """
 from __future__ import annotations
 
+import functools
 import gc
 import os
 import pickle
@@ -56,70 +57,75 @@ def _constraints(ms) -> list:
     return list(ms.model.component_data_objects(pyo.Constraint, descend_into=True))
 
 
-def _child(ms, task: Task, write_fd: int, parent: int) -> None:
-    """In the forked child: solve the task, write the pickled outcome, and end without cleanup."""
-    try:
-        gc.disable()   # a short life: nothing to collect, and no page of the parent's objects touched for it
-        _die_with_parent(parent, "fork")
-        prepare, kwargs = task
-        prepare(ms)
-        outcome = ms.solve_outcome(**kwargs)
-        position = {id(c): k for k, c in enumerate(_constraints(ms))}
-        outcome.duals = {position[id(c)]: value for c, value in outcome.duals.items()}
-        data = pickle.dumps(("ok", outcome), protocol=pickle.HIGHEST_PROTOCOL)
-    except BaseException as exc:  # noqa: BLE001  (whatever happens, the parent redoes the task)
-        data = pickle.dumps(("error", repr(exc)))
-    try:
-        with os.fdopen(write_fd, "wb") as stream:
-            stream.write(data)
-    finally:
-        os._exit(0)   # no atexit handler, no flushing of the parent's buffers, no teardown
+class Child:
+    """``work()`` computed in a forked copy of this process; :meth:`result` is its (pickled) return value,
+    or None if the child failed, died or returned something that does not pickle."""
 
-
-def _start(ms, task: Task) -> tuple[int, int] | None:
-    read_fd, write_fd = os.pipe()
-    parent = os.getpid()
-    try:
+    def __init__(self, work: Callable[[], Any]):
+        read_fd, write_fd = os.pipe()
+        parent = os.getpid()
         pid = os.fork()
-    except OSError:
-        os.close(read_fd)
+        if pid == 0:   # the child: never returns
+            os.close(read_fd)
+            try:
+                gc.disable()   # a short life: nothing to collect, and no page of the parent's objects touched for it
+                _die_with_parent(parent, "fork")
+                data = pickle.dumps(("ok", work()), protocol=pickle.HIGHEST_PROTOCOL)
+            except BaseException as exc:  # noqa: BLE001  (whatever happens, the parent redoes the work)
+                data = pickle.dumps(("error", repr(exc)))
+            try:
+                with os.fdopen(write_fd, "wb") as stream:
+                    stream.write(data)
+            finally:
+                os._exit(0)   # no atexit handler, no flushing of the parent's buffers, no teardown
         os.close(write_fd)
-        return None
-    if pid == 0:
-        os.close(read_fd)
-        _child(ms, task, write_fd, parent)
-    os.close(write_fd)
-    return pid, read_fd
+        self.pid, self.read_fd = pid, read_fd
 
-
-def _collect(pid: int, read_fd: int):
-    """The child's outcome (None if it failed); the child is reaped."""
-    try:
-        with os.fdopen(read_fd, "rb") as stream:
-            data = stream.read()
-    finally:
-        os.waitpid(pid, 0)
-    try:
-        kind, outcome = pickle.loads(data)
-    except Exception:  # noqa: BLE001  (a child that died before it wrote)
-        return None
-    return outcome if kind == "ok" else None
-
-
-def _stop(children) -> None:
-    for pid, read_fd in children:
+    def result(self):
         try:
-            os.kill(pid, signal.SIGKILL)
+            with os.fdopen(self.read_fd, "rb") as stream:
+                data = stream.read()
+        finally:
+            self.read_fd = None
+            os.waitpid(self.pid, 0)
+            self.pid = None
+        try:
+            kind, value = pickle.loads(data)
+        except Exception:  # noqa: BLE001  (a child that died before it wrote)
+            return None
+        return value if kind == "ok" else None
+
+    def stop(self) -> None:
+        """Kill and reap the child if :meth:`result` was not read."""
+        if self.pid is None:
+            return
+        try:
+            os.kill(self.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
-        try:
-            os.close(read_fd)
-        except OSError:
-            pass
-        try:
-            os.waitpid(pid, 0)
-        except ChildProcessError:
-            pass
+        os.close(self.read_fd)
+        os.waitpid(self.pid, 0)
+        self.pid = None
+
+
+def in_child(work: Callable[[], Any]) -> Child | None:
+    """A :class:`Child` computing ``work()``, or None where forking is not safe or fails."""
+    if not can_fork():
+        return None
+    try:
+        return Child(work)
+    except OSError:
+        return None
+
+
+def _outcome(ms, task: Task):
+    """In a child: the task's SolveOutcome, its multipliers keyed by constraint position."""
+    prepare, kwargs = task
+    prepare(ms)
+    outcome = ms.solve_outcome(**kwargs)
+    position = {id(c): k for k, c in enumerate(_constraints(ms))}
+    outcome.duals = {position[id(c)]: value for c, value in outcome.duals.items()}
+    return outcome
 
 
 def _solve_here(ms, task: Task):
@@ -145,14 +151,11 @@ def solve_each(ms, tasks: Sequence[Task], jobs: int = 1) -> list:
         # collector writes to every object it scans, so the objects that exist now are frozen out of
         # its scans while the copies run (fewer pages copied on both sides)
         gc.freeze()
-        started = [(_start(ms, task), task) for task in batch[1:]]
-        children = [child for child, _ in started if child is not None]
+        started = [(in_child(functools.partial(_outcome, ms, task)), task) for task in batch[1:]]
         try:
             results.append(_solve_here(ms, batch[0]))
             for child, task in started:
-                outcome = None if child is None else _collect(*child)
-                if child is not None:
-                    children.remove(child)
+                outcome = None if child is None else child.result()
                 if outcome is None:
                     results.append(_solve_here(ms, task))
                     continue
@@ -161,6 +164,8 @@ def solve_each(ms, tasks: Sequence[Task], jobs: int = 1) -> list:
                 outcome.duals = {constraints[k]: value for k, value in outcome.duals.items()}
                 results.append(ms._result_of(outcome))
         finally:
-            _stop(children)
+            for child, _ in started:
+                if child is not None:
+                    child.stop()
             gc.unfreeze()
     return results

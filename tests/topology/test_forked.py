@@ -71,9 +71,12 @@ def test_a_child_that_fails_has_its_task_solved_here():
 @needs_fork
 def test_design_side_by_side_reports_what_one_after_another_does():
     kw = dict(nfe=20, progress=False)
-    one, two = design("max_range", **kw, jobs=1)["json"], design("max_range", **kw, jobs=2)["json"]
-    assert (one["effort"].pop("jobs"), two["effort"].pop("jobs")) == (1, 2)
-    assert one == two
+    one, two = design("max_range", **kw, jobs=1), design("max_range", **kw, jobs=2)
+    assert (one["json"]["effort"].pop("jobs"), two["json"]["effort"].pop("jobs")) == (1, 2)
+    assert one["json"] == two["json"]
+    # the report's warnings come from the integer optimum's checks, computed in a forked copy with jobs 2
+    assert one["report"] == two["report"].replace("; point solves 2 side by side", "")
+    assert one["integer"].checks == two["integer"].checks
 
 
 def test_a_problem_that_scores_points_its_own_way_keeps_its_evaluate():
