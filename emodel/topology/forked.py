@@ -19,8 +19,13 @@ can be slower than the sequential one, never different.  Children ignore
 Ctrl-C (the parent decides), die with the parent (``PR_SET_PDEATHSIG``) and
 are killed and reaped if the parent stops early.
 
-Measured (``scripts/bench_speed.py --part main``, two cores): the main job's
-8 point solves in 4 batches of two.
+The same machinery (:func:`in_child`) computes other pure work beside the
+main line: ``design`` gets the design method's guess while the relaxation is
+translated, and the integer optimum's checks while the relaxed starts run.
+
+Measured on two cores (``python -m emodel design --mission max_range``, the
+same window): 3.9-4.4 s with the default jobs against 4.6-5.6 s with
+``--jobs 1``; its 8 point solves go in 4 batches of two.
 """
 from __future__ import annotations
 
