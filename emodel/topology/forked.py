@@ -69,7 +69,12 @@ class Child:
     def __init__(self, work: Callable[[], Any]):
         read_fd, write_fd = os.pipe()
         parent = os.getpid()
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError:
+            os.close(read_fd)
+            os.close(write_fd)
+            raise
         if pid == 0:   # the child: never returns
             os.close(read_fd)
             try:
