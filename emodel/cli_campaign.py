@@ -148,10 +148,10 @@ def cmd_design_cells(args):
     def build(aircraft):
         return build_mission(args.mission, aircraft, esc_model=args.esc_model, **transcription)
 
-    from emodel.topology.forked import available_jobs
+    from emodel.topology.forked import resolve_jobs
 
     out = design_cells(build, ac, cells, limits=limits, backend=args.backend, prune=not args.no_prune,
-                       progress=not args.no_progress, jobs=available_jobs() if args.jobs is None else args.jobs)
+                       progress=not args.no_progress, jobs=resolve_jobs(args.jobs))
     if args.plot and out["json"]["chosen"] is not None:
         from emodel.topology.choice_plots import plot_cells
 

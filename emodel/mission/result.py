@@ -116,14 +116,11 @@ class Result:
         :meth:`_restore`, and the fixed ones (NS, NP held by a later solve at another design) set to
         this result's values for the block and put back after it, so that a trajectory, a check or
         a costate of an earlier result never mixes its states with another design's NS, NP."""
-        held = []
-        if not np.array_equal(self.mission.values(), self._values, equal_nan=True):
-            for v, x in zip(self.mission._var_list(), self._values):
-                if v.fixed and np.isfinite(x) and v.value != x:
-                    held.append((v, v.value, float(x)))
-            self.mission.load_values(self._values)
-            for v, _, x in held:
-                v.set_value(x, skip_validation=True)
+        held = [(v, v.value, float(x)) for v, x in zip(self.mission._var_list(), self._values)
+                if v.fixed and np.isfinite(x) and v.value != x]
+        self._restore()
+        for v, _, x in held:
+            v.set_value(x, skip_validation=True)
         try:
             yield
         finally:

@@ -226,7 +226,7 @@ class DesignProblem:
     def result_at(self, point):
         """The Result of integer ``point``, evaluating it first if it was never evaluated (a point that
         branch and bound took from a relaxation that came back integral has no Result of its own)."""
-        key = tuple(int(point[name]) for name in self.variables)
+        key = self._key(point)
         if key not in self.results:
             self.evaluate(dict(point))
         return self.results[key]
@@ -286,13 +286,13 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     from emodel.mission.library import build_mission
     from emodel.params import load_aircraft
     from emodel.steady import design_point
-    from emodel.topology.forked import available_jobs, in_child
+    from emodel.topology.forked import in_child, resolve_jobs
 
     ac = aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)
     ms = build_mission(mission, ac, esc_model=esc_model, nfe=nfe, scheme=scheme, ncp=ncp)
     sense = ms.sense
     info = ms.objective_info
-    problem = DesignProblem(ms, backend, jobs=available_jobs() if jobs is None else jobs)
+    problem = DesignProblem(ms, backend, jobs=resolve_jobs(jobs))
 
     # Relaxed optimum, first start: the paper's design method (MODEL.md s.10), as the
     # relaxation of the whole box that branch and bound solves first.

@@ -46,8 +46,11 @@ from emodel.topology.pool import _die_with_parent
 Task = tuple[Callable[[Any], None], Mapping[str, Any]]   # (prepare(ms), keyword arguments of solve_outcome)
 
 
-def available_jobs() -> int:
-    """The cores this process may run on (its CPU affinity), at least 1."""
+def resolve_jobs(jobs: int | None) -> int:
+    """``jobs`` as given, or for None (``design``'s default) the cores this process may run on (its
+    CPU affinity), at least 1."""
+    if jobs is not None:
+        return jobs
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:   # not Linux
@@ -147,13 +150,14 @@ def _solve_here(ms, task: Task):
 def solve_each(ms, tasks: Sequence[Task], jobs: int = 1) -> list:
     """The Result of each task (``prepare(ms)``, then the solve), in order, up to ``jobs`` at once.
 
-    Equal to ``[prepare(ms) and ms.solve(screen=False, **kwargs) for ...]`` one after another, on
-    the condition that makes them independent: each task's solve starts from what ``prepare`` and
+    The same as ``prepare(ms)`` then ``ms.solve(screen=False, **kwargs)`` for each task in turn, on
+    the condition that makes the tasks independent: each solve starts from what its ``prepare`` and
     the solve's own initialisation set, not from the previous task's solution.
     """
     if jobs <= 1 or len(tasks) <= 1 or not can_fork() or not hasattr(ms, "solve_outcome"):   # (a Campaign: one by one)
         return [_solve_here(ms, task) for task in tasks]
     ms.discretize()   # once, before the copies
+    constraints = _constraints(ms)   # the positions a child keys its multipliers by
     results = []
     for first in range(0, len(tasks), jobs):
         batch = tasks[first:first + jobs]
@@ -170,7 +174,6 @@ def solve_each(ms, tasks: Sequence[Task], jobs: int = 1) -> list:
                     results.append(_solve_here(ms, task))
                     continue
                 task[0](ms)
-                constraints = _constraints(ms)
                 outcome.duals = {constraints[k]: value for k, value in outcome.duals.items()}
                 results.append(ms._result_of(outcome))
         finally:
