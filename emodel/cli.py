@@ -349,9 +349,24 @@ def _user_errors():
     return (UsageError, MissionError, ParameterError, SweepFileError)
 
 
+def _note_local_file(mission):
+    """A ready mission's name wins over a file of the same name in the working folder's missions/:
+    say so when that file differs, so that nobody reads the ready mission's answer as their own."""
+    from emodel.mission.library import ready_missions
+
+    ready = ready_missions().get(str(mission))
+    local = Path("missions") / f"{mission}.py"
+    if ready is not None and local.is_file() and local.resolve() != ready.resolve() \
+            and local.read_bytes() != ready.read_bytes():
+        print(f"note: --mission {mission} is the ready mission ({ready}), not ./{local}, which differs; "
+              f"give --mission {local} to use that file", file=sys.stderr)
+
+
 def main(argv=None):
     try:
         args = build_parser().parse_args(argv)
+        if getattr(args, "mission", None):
+            _note_local_file(args.mission)
         return _command(args.command)(args)
     except KeyboardInterrupt:
         try:

@@ -81,3 +81,22 @@ def test_the_main_job_imports_neither_pandas_nor_matplotlib(tmp_path):
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout.splitlines()[-1]) == []
+
+
+def test_a_ready_name_beside_a_local_file_of_that_name_says_which_one_runs(tmp_path):
+    # a user's folder with a missions/ of its own: `--mission max_range` is still the ready mission;
+    # when ./missions/max_range.py differs, the command says so (and how to run that file instead)
+    (tmp_path / "missions").mkdir()
+    local = tmp_path / "missions" / "max_range.py"
+    local.write_text((ROOT / "missions" / "climb.py").read_text())
+
+    def describe():
+        return subprocess.run([sys.executable, "-m", "emodel", "describe", "--mission", "max_range", "--nfe", "5"],
+                              capture_output=True, text=True, timeout=300, cwd=tmp_path)
+
+    proc = describe()
+    assert proc.returncode == 0, proc.stderr
+    assert "is the ready mission" in proc.stderr and "--mission missions/max_range.py" in proc.stderr
+    assert "Objective: maximise range" in proc.stdout   # the ready max_range was described, not the climb
+    local.write_text((ROOT / "missions" / "max_range.py").read_text())   # the same file: nothing to say
+    assert "ready mission" not in describe().stderr
