@@ -2,8 +2,8 @@
 
 Importing this package registers ``pyo.SolverFactory('emodel_ipopt')``.
 """
-from emodel.solver.nlp import ModelError, PyomoNLP
+from emodel.solver.nlp import ModelError, PyomoNLP, pin
 from emodel.solver.plugin import EmodelIpopt, forget, translated
 from emodel.solver.translate import TranslationError
 
-__all__ = ["EmodelIpopt", "ModelError", "PyomoNLP", "TranslationError", "forget", "translated"]
+__all__ = ["EmodelIpopt", "ModelError", "PyomoNLP", "TranslationError", "forget", "pin", "translated"]

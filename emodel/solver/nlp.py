@@ -8,6 +8,11 @@
 * fixed Vars and mutable Params become the parameter vector ``p``; their
   values are read at every solve, so re-solving after a change costs no
   translation;
+* a Var listed in an ``emodel_pinned`` Suffix stays in ``x`` when it is fixed,
+  with both bounds at its value (IPOPT's ``fixed_variable_treatment =
+  make_parameter`` takes it out of the problem it solves): fixing and freeing
+  it then need no new translation.  Branch and bound pins its integer
+  variables, so its relaxations and its fixed points share one translation;
 * an equation ``dxdt[t] == rhs`` whose left side is an unbounded element of
   a (discretised) DerivativeVar *defines* that variable: it is substituted
   into every other expression, so IPOPT sees the smaller NLP a hand-written
@@ -48,20 +53,47 @@ def _is_constant_side(expr) -> bool:
     return expr.__class__ in native_numeric_types or not expr.is_potentially_variable()
 
 
+PINNED = "emodel_pinned"   # the Suffix of the Vars kept in x when fixed (module docstring)
+
+
+def _suffix_items(model, name):
+    """(component, value) of every active Suffix called ``name`` in the model's active blocks."""
+    for block in model.block_data_objects(active=True, descend_into=True):
+        suffix = block.component(name)
+        if suffix is not None and isinstance(suffix, Suffix) and suffix.active:
+            yield from suffix.items()
+
+
+def _pinned(model) -> frozenset[int]:
+    """id of every VarData an ``emodel_pinned`` Suffix lists (an indexed Var: each of its elements)."""
+    ids = set()
+    for comp, value in _suffix_items(model, PINNED):
+        if value:
+            ids.update(id(v) for v in (comp.values() if comp.is_indexed() else (comp,)))
+    return frozenset(ids)
+
+
+def pin(model, variables) -> None:
+    """Keep ``variables`` (VarData) in the NLP's decision vector when they are fixed (``emodel_pinned``,
+    module docstring): fixing and freeing them reuses one translation."""
+    suffix = model.component(PINNED)
+    if suffix is None:
+        suffix = Suffix(direction=Suffix.LOCAL)
+        model.add_component(PINNED, suffix)
+    for v in variables:
+        suffix[v] = 1
+
+
 def _scaling_factors(model) -> dict[int, float]:
     """id(component or component data) -> factor, from every active ``scaling_factor`` Suffix."""
     factors: dict[int, float] = {}
-    for block in model.block_data_objects(active=True, descend_into=True):
-        suffix = block.component("scaling_factor")
-        if suffix is None or not isinstance(suffix, Suffix):
+    for comp, value in _suffix_items(model, "scaling_factor"):
+        if value is None:
             continue
-        for comp, value in suffix.items():
-            if value is None:
-                continue
-            value = float(value)
-            if not (value > 0 and math.isfinite(value)):
-                raise ModelError(f"scaling_factor of {comp.name!r} must be positive and finite, got {value}")
-            factors[id(comp)] = value
+        value = float(value)
+        if not (value > 0 and math.isfinite(value)):
+            raise ModelError(f"scaling_factor of {comp.name!r} must be positive and finite, got {value}")
+        factors[id(comp)] = value
     return factors
 
 
@@ -159,12 +191,14 @@ class PyomoNLP:
         x_syms, e_syms, p_syms = _Symbols("x"), _Symbols("e"), _Symbols("p")
         leaf_of: dict[int, object] = {}
 
+        pinned = self._pinned = _pinned(model)
+
         def leaf(obj):
             key = id(obj)
             sym = leaf_of.get(key)
             if sym is not None:
                 return sym
-            if obj.is_parameter_type() or obj.fixed:
+            if obj.is_parameter_type() or (obj.fixed and key not in pinned):
                 s = p_syms.new()
                 self.p_objs.append(obj)
             elif key in defining:
@@ -311,7 +345,9 @@ class PyomoNLP:
                 return False
         if i + 1 != len(structure):
             return False
-        if any(v.fixed for v in self.x_vars) or any(v.fixed for v in self.e_vars):
+        if _pinned(model) != self._pinned:
+            return False
+        if any(v.fixed and id(v) not in self._pinned for v in self.x_vars) or any(v.fixed for v in self.e_vars):
             return False
         if any(not o.is_parameter_type() and not o.fixed for o in self.p_objs):
             return False
@@ -332,7 +368,12 @@ class PyomoNLP:
         lb = np.empty(n)
         ub = np.empty(n)
         for i, v in enumerate(self.x_vars):
-            lo, hi = v.bounds
+            if v.fixed:   # a pinned Var
+                if v.value is None:
+                    raise ModelError(f"fixed Var {v.name!r} has no value")
+                lo = hi = v.value
+            else:
+                lo, hi = v.bounds
             lb[i] = -INF if lo is None else lo
             ub[i] = INF if hi is None else hi
         bad = np.nonzero(lb > ub)[0]
@@ -412,8 +453,9 @@ class PyomoNLP:
         return self.functions().eval_defined(x, p) if self._d is not None else np.empty(0)
 
     def primal_values(self, x_s, p) -> list[tuple[object, float]]:
-        """(VarData, value) for the decision and the substituted variables, unscaled."""
-        out = list(zip(self.x_vars, (x_s / self.x_scale).tolist()))
+        """(VarData, value) for the decision and the substituted variables, unscaled (not the pinned
+        Vars that are fixed: they keep their value exactly)."""
+        out = [(v, value) for v, value in zip(self.x_vars, (x_s / self.x_scale).tolist()) if not v.fixed]
         if self.e_vars:
             out += zip(self.e_vars, self.defined_values(x_s, p).tolist())
         return out
@@ -449,7 +491,8 @@ class PyomoNLP:
                     suf = suffixes[name]
                     suf.clear()
                     for v, value in zip(self.x_vars, z.tolist()):
-                        suf[v] = value
+                        if not v.fixed:   # a fixed (pinned) Var has no bound multipliers, as a parameter
+                            suf[v] = value
 
     def unscaled_lam_g(self, lam_g_s):
         return lam_g_s * self.g_scale / self.obj_scale

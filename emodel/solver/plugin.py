@@ -201,7 +201,7 @@ class EmodelIpopt:
             results.problem.lower_bound = objective
         results.problem.number_of_objectives = 1
         results.problem.number_of_constraints = len(nlp.rows)
-        results.problem.number_of_variables = len(nlp.x_vars)
+        results.problem.number_of_variables = sum(not v.fixed for v in nlp.x_vars)   # IPOPT's count
         results.solver.objective = objective
         if not load_solutions and outcome.x is not None:
             _attach_solution(results, model, nlp, outcome, p)
@@ -220,6 +220,8 @@ def _attach_solution(results, model, nlp, outcome, p):
         solution.variable[symbol_map.getSymbol(v)] = {"Value": value}
     if outcome.zl is not None and outcome.zu is not None:
         for v, lo, up in zip(nlp.x_vars, *nlp.bound_multipliers(outcome.zl, outcome.zu)):
+            if v.fixed:   # a pinned Var: no multipliers, as a parameter
+                continue
             solution.variable[symbol_map.getSymbol(v)].update(ipopt_zL_out=float(lo), ipopt_zU_out=float(up))
     if outcome.lam_g is not None:
         for c, dual in nlp.constraint_duals(outcome.x, p, outcome.lam_g):

@@ -27,6 +27,7 @@ import numpy as np
 import pyomo.environ as pyo
 
 from emodel.mission import diagnose
+from emodel.solver.nlp import pin
 from emodel.topology.bnb import NodeResult, branch_and_bound, enumerate_box
 
 CERTIFICATE = ("none: the trajectory NLP is nonconvex, so the relaxed and node solves are local optima; "
@@ -116,6 +117,8 @@ class DesignProblem:
         self.h0, self.Q0 = ms._start
         ms.free_topology()
         self.variables = integer_variables(ms)
+        # fixed at a point or free in a node's box, they stay decision variables of one translation
+        pin(ms.model, self.variables.values())
         self.box = {name: (int(math.ceil(v.lb - 1e-9)), int(math.floor(v.ub + 1e-9)))
                     for name, v in self.variables.items()}
         self.evaluated: dict = {}

@@ -271,6 +271,55 @@ def test_structure_changes_are_seen():
     assert translated(m, eliminate=False).eliminate is False
 
 
+def _hs071():
+    m = pyo.ConcreteModel()
+    m.x = pyo.Var([1, 2, 3, 4], bounds=(1, 5), initialize={1: 1, 2: 5, 3: 5, 4: 1})
+    m.prod = pyo.Constraint(expr=m.x[1] * m.x[2] * m.x[3] * m.x[4] >= 25)
+    m.sq = pyo.Constraint(expr=sum(m.x[i] ** 2 for i in m.x) == 40)
+    m.obj = pyo.Objective(expr=m.x[1] * m.x[4] * (m.x[1] + m.x[2] + m.x[3]) + m.x[3])
+    m.dual = pyo.Suffix(direction=pyo.Suffix.IMPORT)
+    m.ipopt_zL_out = pyo.Suffix(direction=pyo.Suffix.IMPORT)
+    m.ipopt_zU_out = pyo.Suffix(direction=pyo.Suffix.IMPORT)
+    return m
+
+
+def test_a_pinned_var_fixed_is_held_by_its_bounds_in_the_same_translation():
+    """HS071 (Hock and Schittkowski problem 71: f* = 17.014017 at x1 = 1, its lower bound) is
+    unchanged by fixing x1 at 1.  With x1 pinned, fixing and freeing it reuse one translation, and
+    the fixed solve is the parameter route's: the same iterations, objective and multipliers, the
+    fixed value kept exactly, no bound multipliers for it."""
+    from emodel.solver import pin
+
+    solver = pyo.SolverFactory("emodel_ipopt")
+    models = []
+    for pinned in (False, True):
+        m = _hs071()
+        m.scaling_factor = pyo.Suffix(direction=pyo.Suffix.EXPORT)
+        m.scaling_factor[m.x[1]] = 3.0   # (0.1 * 3) / 3 is 0.10000000000000002 in floating point
+        if pinned:
+            pin(m, [m.x[1]])
+            nlp = translated(m)   # with x1 free
+        m.x[1].fix(1.0)
+        models.append((m, solver.solve(m)))
+    (plain, ref), (m, res) = models
+    assert translated(m) is nlp and sorted(v.name for v in nlp.x_vars) == ["x[1]", "x[2]", "x[3]", "x[4]"]
+    assert res.solver.iterations == ref.solver.iterations
+    assert pyo.value(m.obj) == pytest.approx(pyo.value(plain.obj), rel=1e-12)
+    assert pyo.value(m.obj) == pytest.approx(17.014017, abs=1e-6)
+    assert m.dual[m.sq] == pytest.approx(plain.dual[plain.sq], rel=1e-9)
+    assert res.problem.number_of_variables == ref.problem.number_of_variables == 3   # IPOPT's count
+    assert m.x[1] not in m.ipopt_zL_out and m.x[1] not in m.ipopt_zU_out
+    m.x[1].unfix()
+    free = solver.solve(m)
+    assert translated(m) is nlp and free.problem.number_of_variables == 4
+    assert pyo.value(m.obj) == pytest.approx(17.014017, abs=1e-6)
+    m.x[1].fix(0.1)   # outside HS071's box: only the value kept matters here
+    solver.solve(m)
+    assert translated(m) is nlp and m.x[1].value == 0.1
+    m.x[2].fix(4.0)   # a Var that is not pinned, fixed: a new structure
+    assert translated(m) is not nlp
+
+
 def test_model_errors_name_the_component():
     m = _model()
     m.x[2].setlb(5)

@@ -158,3 +158,26 @@ def test_relaxed_optimum_is_never_worse_than_the_integer_one(mission):
     assert out["bound"]["value"] == relaxed
     assert out["bound"]["gap"] == pytest.approx(abs(relaxed - integer) / abs(integer))
     assert out["effort"]["ipopt_runs"] >= out["effort"]["solves"]
+
+
+def test_branch_and_bound_translates_the_mission_once(monkeypatch):
+    """Its relaxations (NS, NP free in a node's box) and its points (fixed) are one structure: the
+    integer variables are pinned (emodel.solver.nlp), so the model is translated once, and the
+    optimum is enumeration's (the parameter route, one translation per structure; to IPOPT's
+    tolerance: branch and bound takes this point from a relaxation that came back integral)."""
+    from emodel.solver import plugin
+
+    made = []
+    original = plugin.PyomoNLP
+
+    def counting(model, **kwargs):
+        made.append(model)
+        return original(model, **kwargs)
+
+    ac = boxed((9, 11), (14, 16))
+    enum = integer_design(build_mission("climb", ac, nfe=20), enumerate_all=True, progress=False)
+    monkeypatch.setattr(plugin, "PyomoNLP", counting)
+    ms = build_mission("climb", ac, nfe=20)
+    res = integer_design(ms, progress=False)
+    assert res.nlp_solves > 1 and len(made) == 1
+    assert res.point == enum.point and res.objective == pytest.approx(enum.objective, rel=1e-6)
