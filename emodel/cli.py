@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import atexit
+import gc
 import json
 import os
 import sys
@@ -386,6 +387,9 @@ def main(argv=None):
         raise
 
 
+GC_THRESHOLD = (50_000, 10, 10)   # objects allocated between young collections, then Python's ratios
+
+
 def run(argv=None):
     """The command line's entry point (``emodel`` and ``python -m emodel``): :func:`main`, then an
     exit that skips the interpreter's teardown.
@@ -396,7 +400,15 @@ def run(argv=None):
     logging, process pools), as at a normal exit; only the freeing of objects is skipped, as
     mypy's command line does.  An exception that escapes :func:`main` (a bug) ends the normal
     way, with its traceback; so does a run under a profiler or a tracer (``python -m cProfile``).
+
+    The cycle collector: a command builds one large model and then mostly solves.  With Python's
+    default thresholds (700, 10, 10) it scanned the young objects some 290 times and the whole heap
+    twice in a solve or in ``design``, 0.15-0.20 s (measured with ``gc.callbacks``); here the objects
+    that exist at the start (the imported modules) are frozen out of its scans and it runs every
+    :data:`GC_THRESHOLD` allocations.
     """
+    gc.freeze()
+    gc.set_threshold(*GC_THRESHOLD)
     code = main(argv)
     if sys.getprofile() is not None or sys.gettrace() is not None:
         sys.exit(code)   # under a profiler or debugger, which write their reports at the normal exit

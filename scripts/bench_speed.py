@@ -17,6 +17,8 @@ Parts (all by default; pick with --part):
             --np 6`), each against `python -c "import pyomo.environ, casadi,
             cyipopt"` measured in the same run (best of --runs each, the
             commands interleaved); targets: at most 5x and 2x that baseline.
+            Then the seconds each spends in the cycle collector, with
+            Python's default thresholds and with the command line's.
   scaling   max_range at nfe 60 ... 1920: model build, discretisation,
             translation, derivative build, IPOPT iterations and time per
             iteration, peak memory; each size in its own process.
@@ -243,6 +245,39 @@ def _environments():
     return out
 
 
+# Seconds in the cycle collector after emodel.cli's import, measured by gc.callbacks in the command's
+# own process; DEFAULT=1 undoes the command line's setting (emodel.cli.run) for Python's default.
+_COLLECTOR = """
+import gc, os, sys, time, atexit
+spent, started = [0.0, 0], [0.0]
+def watch(phase, info):
+    if phase == "start":
+        started[0] = time.perf_counter()
+    else:
+        spent[0] += time.perf_counter() - started[0]
+        spent[1] += 1
+import emodel.cli
+if os.environ.get("DEFAULT"):
+    gc.freeze = lambda: None
+    emodel.cli.GC_THRESHOLD = gc.get_threshold()
+gc.callbacks.append(watch)
+atexit.register(lambda: print("COLLECTOR", spent[0], spent[1], file=sys.stderr))
+sys.argv = ["emodel", *sys.argv[1:]]
+emodel.cli.run()
+"""
+
+
+def _collector(command, default):
+    import os
+    import subprocess
+
+    env = {**os.environ, **({"DEFAULT": "1"} if default else {})}
+    err = subprocess.run([sys.executable, "-c", _COLLECTOR, *command[3:]], capture_output=True, text=True,
+                         env=env).stderr
+    seconds, count = re.search(r"COLLECTOR (\S+) (\d+)", err).groups()
+    return float(seconds), int(count)
+
+
 def part_main(args):
     import importlib.util
 
@@ -268,6 +303,15 @@ def part_main(args):
             verdict = "-" if target is None else f"<= {target:g}x: {'met' if best[name] / base <= target else 'missed'}"
             print(f"| `python -m emodel {name}` | {best[name]:.2f} | {best[name] / base:.1f} | {verdict} |")
         print()
+    print("### The cycle collector (emodel.cli.run: the start's objects frozen, GC_THRESHOLD)\n")
+    print("Seconds in the collector after the command line's import, measured by `gc.callbacks` in the "
+          "command's process (children of `design` do not collect).\n")
+    print("| command | Python's default: s (collections) | the command line's setting: s (collections) |")
+    print("|---|---|---|")
+    for name, command in list(COMMANDS.items())[:2]:
+        (d, dn), (c, cn) = _collector(command, True), _collector(command, False)
+        print(f"| `{name}` | {d:.3f} ({dn}) | {c:.3f} ({cn}) |")
+    print()
 
 
 # ---------------------------------------------------------------------------
