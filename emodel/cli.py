@@ -238,7 +238,7 @@ def cmd_solve(args):
     if args.dynamic and any(p.scheme == "trapezoidal" for p in ms.phases):
         print("note: --dynamic with the trapezoid: the stiff rotor mode (time constant ~0.04 s) rings from node "
               "to node; --scheme radau (L-stable) damps it (README, Dynamic mode)", file=sys.stderr)
-    result = ms.solve(backend=args.backend, check_mesh=args.check_mesh)
+    result = ms.solve(backend=args.backend, check_mesh=args.check_mesh, checks_ahead=True)
     if result.ok:
         if args.plot:
             result.plot(args.plot, title=f"{args.mission}: NS={args.ns}, NP={args.np}")

@@ -465,7 +465,8 @@ class Mission:
 
     # -- solving --------------------------------------------------------------
     def solve(self, *, backend=None, options=None, tee=False, initialize=True, screen=True,
-              restarts=None, check_mesh=False, mesh_tol=MESH_TOL, max_refinements=MAX_REFINEMENTS) -> Result:
+              restarts=None, check_mesh=False, mesh_tol=MESH_TOL, max_refinements=MAX_REFINEMENTS,
+              checks_ahead=False) -> Result:
         """Initialise (steady state), solve, and return a :class:`Result`.
 
         ``screen``: first check the necessary condition that steady level
@@ -476,6 +477,10 @@ class Mission:
         none otherwise.  ``check_mesh``: solve again on meshes 2, 4, ... times
         finer (at most ``max_refinements``) until the objective moves by less
         than ``mesh_tol`` (relative); the history is ``result.checks['mesh']``.
+        ``checks_ahead``: for a caller that will read ``result.checks`` (a report): the first
+        start's checks are computed in a forked copy of this process while the second start runs
+        here (emodel.processes), ready when the first start's optimum is the one kept, as it
+        usually is; the same checks as computed afterwards.
         """
         self.objective  # noqa: B018  (raises if there is none)
         self.discretize()
@@ -484,7 +489,7 @@ class Mission:
             reason = diagnose.screen(self, *self._start)
             if reason is not None:
                 return Result.screened(self, reason, time.perf_counter() - t0)
-        result = self._result_of(self._solve_starts(backend, options, tee, initialize, restarts, t0))
+        result = self._result_of(self._solve_starts(backend, options, tee, initialize, restarts, t0, checks_ahead))
         if check_mesh and result.ok:
             from emodel.mission.checks import mesh_history
 
@@ -499,7 +504,7 @@ class Mission:
         self.discretize()
         return self._solve_starts(backend, options, tee, initialize, restarts, time.perf_counter())
 
-    def _solve_starts(self, backend, options, tee, initialize, restarts, t0) -> SolveOutcome:
+    def _solve_starts(self, backend, options, tee, initialize, restarts, t0, checks_ahead=False) -> SolveOutcome:
         """The IPOPT runs of :meth:`solve` (its start, then each restart); the best kept, not yet loaded."""
         if initialize:
             self.initialize()
@@ -507,28 +512,53 @@ class Mission:
         solver = pyo.SolverFactory("emodel_ipopt")
         res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
         # the kept optimum's values and its multipliers travel together
-        best = (res, self.values(), pyo.value(self.objective), dict(self.model.dual.items()))
+        best = first = (res, self.values(), pyo.value(self.objective), dict(self.model.dual.items()))
         iterations, runs = res.solver.iterations, 1
         if restarts is None:
             level = self._start is not None and self._end_h == self._start[0]
             restarts = EXCURSIONS_M if (self.esc_model == "current" and level) else ()
-        for amplitude in restarts:
-            self.initialize(excursion=amplitude)
-            r2 = solver.solve(self.model, backend=backend, options=opts, tee=tee)
-            iterations += r2.solver.iterations
-            runs += 1
-            v2 = pyo.value(self.objective)
-            if _ok(r2) and (not _ok(best[0]) or _better(v2, best[2], self.sense)):
-                best = (r2, self.values(), v2, dict(self.model.dual.items()))
+        ahead = self._checks_ahead(first) if checks_ahead and restarts and _ok(res) else None
+        checks = None
+        try:
+            for amplitude in restarts:
+                self.initialize(excursion=amplitude)
+                r2 = solver.solve(self.model, backend=backend, options=opts, tee=tee)
+                iterations += r2.solver.iterations
+                runs += 1
+                v2 = pyo.value(self.objective)
+                if _ok(r2) and (not _ok(best[0]) or _better(v2, best[2], self.sense)):
+                    best = (r2, self.values(), v2, dict(self.model.dual.items()))
+            if ahead is not None and best is first:
+                checks = ahead.result()
+        finally:
+            if ahead is not None:
+                ahead.stop()
         res, values, _, duals = best
-        return SolveOutcome(res, values, duals, iterations, runs, time.perf_counter() - t0)
+        return SolveOutcome(res, values, duals, iterations, runs, time.perf_counter() - t0, checks)
+
+    def _checks_ahead(self, first):
+        """A forked copy computing the checks of the first start's optimum (which the model holds
+        now), or None where forking is not safe."""
+        from emodel.processes import in_child
+
+        res, values, _, duals = first
+
+        def work():
+            result = self._result_of(SolveOutcome(res, values, duals, res.solver.iterations, 1, 0.0))
+            result.checks  # noqa: B018  (computes and keeps them)
+            return result._checks
+
+        return in_child(work)
 
     def _result_of(self, outcome: SolveOutcome) -> Result:
         """Load the kept optimum's values and multipliers and read its :class:`Result`."""
         self.load_values(outcome.values)
         self.model.dual.clear()
         self.model.dual.update(outcome.duals)
-        return Result.from_solve(self, outcome.res, outcome.iterations, outcome.seconds, ipopt_runs=outcome.runs)
+        result = Result.from_solve(self, outcome.res, outcome.iterations, outcome.seconds, ipopt_runs=outcome.runs)
+        if outcome.checks is not None and result.ok:
+            result._checks = outcome.checks
+        return result
 
     # -- warm starts ------------------------------------------------------------
     def _var_list(self):
@@ -563,7 +593,8 @@ class Mission:
 class SolveOutcome:
     """What :meth:`Mission.solve` keeps of its IPOPT runs before it reads a Result: the best run's
     SolverResults, every variable's value and the constraint multipliers (by constraint), the
-    iterations and runs of all starts, and the seconds they took."""
+    iterations and runs of all starts, and the seconds they took; the kept optimum's checks if
+    they were computed ahead (``solve(checks_ahead=True)``)."""
 
     res: object
     values: np.ndarray
@@ -571,6 +602,7 @@ class SolveOutcome:
     iterations: int
     runs: int
     seconds: float
+    checks: dict | None = None
 
 
 def _integrate_states(ph, start_values, skip):

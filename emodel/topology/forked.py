@@ -19,7 +19,7 @@ can be slower than the sequential one, never different.  Children ignore
 Ctrl-C (the parent decides), die with the parent (``PR_SET_PDEATHSIG``) and
 are killed and reaped if the parent stops early.
 
-The same machinery (:func:`in_child`) computes other pure work beside the
+The same machinery (:func:`emodel.processes.in_child`) computes other pure work beside the
 main line: ``design`` gets the design method's guess while the relaxation is
 translated, and the integer optimum's checks while the relaxed starts run.
 
@@ -32,16 +32,12 @@ from __future__ import annotations
 import functools
 import gc
 import os
-import pickle
-import signal
-import sys
-import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import pyomo.environ as pyo
 
-from emodel.topology.pool import _die_with_parent
+from emodel.processes import can_fork, in_child
 
 Task = tuple[Callable[[Any], None], Mapping[str, Any]]   # (prepare(ms), keyword arguments of solve_outcome)
 
@@ -57,78 +53,8 @@ def resolve_jobs(jobs: int | None) -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def can_fork() -> bool:
-    return sys.platform.startswith("linux") and threading.active_count() == 1
-
-
 def _constraints(ms) -> list:
     return list(ms.model.component_data_objects(pyo.Constraint, descend_into=True))
-
-
-class Child:
-    """``work()`` computed in a forked copy of this process; :meth:`result` is its (pickled) return value,
-    or None if the child failed, died or returned something that does not pickle."""
-
-    def __init__(self, work: Callable[[], Any]):
-        read_fd, write_fd = os.pipe()
-        parent = os.getpid()
-        try:
-            pid = os.fork()
-        except OSError:
-            os.close(read_fd)
-            os.close(write_fd)
-            raise
-        if pid == 0:   # the child: never returns
-            os.close(read_fd)
-            try:
-                gc.disable()   # a short life: nothing to collect, and no page of the parent's objects touched for it
-                _die_with_parent(parent, "fork")
-                data = pickle.dumps(("ok", work()), protocol=pickle.HIGHEST_PROTOCOL)
-            except BaseException as exc:  # noqa: BLE001  (whatever happens, the parent redoes the work)
-                data = pickle.dumps(("error", repr(exc)))
-            try:
-                with os.fdopen(write_fd, "wb") as stream:
-                    stream.write(data)
-            finally:
-                os._exit(0)   # no atexit handler, no flushing of the parent's buffers, no teardown
-        os.close(write_fd)
-        self.pid, self.read_fd = pid, read_fd
-
-    def result(self):
-        try:
-            with os.fdopen(self.read_fd, "rb") as stream:
-                data = stream.read()
-        finally:
-            self.read_fd = None
-            os.waitpid(self.pid, 0)
-            self.pid = None
-        try:
-            kind, value = pickle.loads(data)
-        except Exception:  # noqa: BLE001  (a child that died before it wrote)
-            return None
-        return value if kind == "ok" else None
-
-    def stop(self) -> None:
-        """Kill and reap the child if :meth:`result` was not read."""
-        if self.pid is None:
-            return
-        try:
-            os.kill(self.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        os.close(self.read_fd)
-        os.waitpid(self.pid, 0)
-        self.pid = None
-
-
-def in_child(work: Callable[[], Any]) -> Child | None:
-    """A :class:`Child` computing ``work()``, or None where forking is not safe or fails."""
-    if not can_fork():
-        return None
-    try:
-        return Child(work)
-    except OSError:
-        return None
 
 
 def _outcome(ms, task: Task):

@@ -20,32 +20,14 @@ group, and the parent alone decides what to do with it.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import multiprocessing
 import os
 import signal
-import sys
 import threading
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 
-_PR_SET_PDEATHSIG = 1  # linux/prctl.h
-
-
-def _die_with_parent(parent: int, start_method: str) -> None:
-    """Worker initializer: SIGTERM when the parent dies, SIGINT ignored, one BLAS thread."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked worker inherits the parent's handler
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
-    # The parent may have died before prctl took effect; then no signal comes.  (Under forkserver the
-    # parent is the fork server, which ends when the pool's owner does.)
-    if start_method != "forkserver" and os.getppid() != parent:
-        os._exit(1)
-    # One NLP per worker and one worker per core: a BLAS that starts a thread per core in every
-    # worker oversubscribes the cores (CasADi's OpenBLAS does, before Ipopt is first loaded,
-    # which happens in the worker).  A user's own setting wins.
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+from emodel.processes import die_with_parent
 
 
 def _exit_on_sigterm(signum, frame) -> None:
@@ -65,7 +47,7 @@ def _terminate_workers(pool: ProcessPoolExecutor) -> None:
 def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
     """A ``ProcessPoolExecutor`` of ``jobs`` workers that do not outlive this process or the ``with`` block."""
     context = multiprocessing.get_context()
-    pool = ProcessPoolExecutor(jobs, mp_context=context, initializer=_die_with_parent,
+    pool = ProcessPoolExecutor(jobs, mp_context=context, initializer=die_with_parent,
                                initargs=(os.getpid(), context.get_start_method()))
     handles_sigterm = (threading.current_thread() is threading.main_thread()
                        and signal.getsignal(signal.SIGTERM) is signal.SIG_DFL)

@@ -123,3 +123,24 @@ def test_an_earlier_result_reads_its_own_design_after_another_solve():
     fresh.fix_topology(NS=10, NP=6)
     assert first.warnings() == fresh.solve().warnings()
     np.testing.assert_allclose(second.trajectory["U_BP"], 12 * second.trajectory["U_B"], rtol=1e-12)
+
+
+@pytest.mark.parametrize("NS, NP", [(10, 6), (8, 12)])
+def test_checks_computed_ahead_are_the_checks_of_the_kept_optimum(monkeypatch, NS, NP):
+    """solve(checks_ahead=True) computes the first start's checks in a forked copy while the second
+    start runs.  At 10 x 6 the first start's optimum is kept, at 8 x 12 the second's (nfe 60, as the
+    solve without a restart shows): either way the Result's checks are those computed here, from
+    its own optimum, afterwards; only the first case needs no computation here."""
+    from emodel.mission import checks
+    from emodel.processes import can_fork
+
+    first_only = build_mission("max_range", AC, NS=NS, NP=NP).solve(restarts=())
+    ms = build_mission("max_range", AC, NS=NS, NP=NP)
+    real, calls = checks.run_all, []
+    monkeypatch.setattr(checks, "run_all", lambda result: calls.append(1) or real(result))
+    result = ms.solve(checks_ahead=True)
+    kept_first = result.summary["objective"] == first_only.summary["objective"]
+    assert kept_first == ((NS, NP) == (10, 6))
+    ahead = result.checks
+    assert len(calls) == (0 if kept_first and can_fork() else 1)
+    assert json.dumps(ahead, sort_keys=True) == json.dumps(real(result), sort_keys=True)
