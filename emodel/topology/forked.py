@@ -24,8 +24,8 @@ main line: ``design`` gets the design method's guess while the relaxation is
 translated, and the integer optimum's checks while the relaxed starts run.
 
 Measured on two cores (``python -m emodel design --mission max_range``, the
-same window): 3.9-4.4 s with the default jobs against 4.6-5.6 s with
-``--jobs 1``; its 8 point solves go in 4 batches of two.
+same window, four interleaved runs each): 3.3-4.2 s with the default jobs
+against 3.5-5.4 s with ``--jobs 1``; its 8 point solves go in 4 batches of two.
 """
 from __future__ import annotations
 
