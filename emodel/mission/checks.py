@@ -339,7 +339,8 @@ def chattering(result) -> dict:
         remedies.append("the 'power' ESC model (an ideal converter: --esc-model power)")
     if any(ph.scheme == "trapezoidal" for ph in mission.phases):
         remedies.append("an L-stable collocation (--scheme radau)")
-    remedies.append("a finer mesh, to see whether the pulsing follows the mesh (solve(check_mesh=True))")
+    remedies.append("a finer mesh, to see whether the pulsing follows the mesh (solve(check_mesh=True); "
+                    "--check-mesh on the command line)")
     return {"detected": True, "quantities": found, "ringing": ringing, "cause": cause, "remedies": remedies}
 
 
@@ -429,17 +430,23 @@ def warnings(checks) -> list[str]:
     """A line per check that says the answer may not mean what it seems."""
     out = []
     r = checks.get("resimulation", {})
+    m = checks.get("mesh")
+    if m is not None and m.get("converged"):   # the mesh check ran: asking for it again would not help
+        refine = ("refine the mesh all the same to trust the trajectory (nfe: --nfe on the command line): "
+                  "the objective has converged with the mesh, the trajectory has not")
+    else:
+        refine = "refine the mesh (solve(check_mesh=True); --check-mesh on the command line)"
     if r.get("ok") is False:
         if "error" in r:
             out.append(f"re-simulation could not run: {r['error']}")
         elif r.get("failed_elements"):
             out.append(f"the mesh does not resolve the dynamics: on {r['failed_elements']} element(s) the controls, "
                        "interpolated as the scheme assumes, admit no consistent start of the algebraic equations "
-                       f"(largest error on the others {100 * r['max_error']:.2g} % of a state's range); refine the mesh")
+                       f"(largest error on the others {100 * r['max_error']:.2g} % of a state's range); {refine}")
         else:
             out.append(f"the mesh does not resolve the dynamics: re-simulating with the optimal controls moves "
                        f"{r['state']} by {100 * r['max_error']:.2g} % of its range in one element "
-                       f"(phase {r['phase']}, t = {r['t']:.0f} s); refine the mesh (solve(check_mesh=True))")
+                       f"(phase {r['phase']}, t = {r['t']:.0f} s); {refine}")
     c = checks.get("chattering", {})
     if c.get("detected"):
         names = ", ".join(sorted({f"{q['quantity']}" for q in c["quantities"]}))
@@ -447,7 +454,6 @@ def warnings(checks) -> list[str]:
         patterns = " and ".join(sorted({q["pattern"] for q in c["quantities"]}))
         out.append(f"chattering: {names} oscillate ({patterns}) in phase {phases}: the trajectory is not one "
                    f"you can fly as it stands. Likely cause: {c['cause']}. Remedies: " + "; ".join(c["remedies"]))
-    m = checks.get("mesh")
     if m is not None and not m.get("converged"):
         out.append(f"not mesh-converged: the objective still moved by {100 * (m['history'][-1]['change'] or 0):.2g} % "
                    f"at the finest mesh tried (tolerance {100 * m['tol']:.2g} %)")

@@ -144,3 +144,16 @@ def test_checks_computed_ahead_are_the_checks_of_the_kept_optimum(monkeypatch, N
     ahead = result.checks
     assert len(calls) == (0 if kept_first and can_fork() else 1)
     assert json.dumps(ahead, sort_keys=True) == json.dumps(real(result), sort_keys=True)
+
+
+def test_the_unresolved_mesh_warning_asks_for_the_mesh_check_only_where_it_did_not_run():
+    """The re-simulation's remedy: the mesh check where it has not run; after it converged (the
+    objective settled, the trajectory still moves within an element), a finer mesh itself."""
+    from emodel.mission.checks import warnings
+
+    resim = {"ok": False, "max_error": 0.16, "state": "gamma", "phase": "cruise", "t": 150.0, "failed_elements": 0}
+    before = warnings({"resimulation": resim})
+    after = warnings({"resimulation": resim, "mesh": {"converged": True, "tol": 1e-3, "history": []}})
+    assert len(before) == len(after) == 1
+    assert "--check-mesh" in before[0] and "check_mesh=True" in before[0]
+    assert "check_mesh" not in after[0] and "--nfe" in after[0] and "objective has converged" in after[0]
