@@ -542,13 +542,7 @@ class Mission:
         from emodel.processes import in_child
 
         res, values, _, duals = first
-
-        def work():
-            result = self._result_of(SolveOutcome(res, values, duals, res.solver.iterations, 1, 0.0))
-            result.checks  # noqa: B018  (computes and keeps them)
-            return result._checks
-
-        return in_child(work)
+        return in_child(lambda: self._result_of(SolveOutcome(res, values, duals, res.solver.iterations, 1, 0.0)).checks)
 
     def _result_of(self, outcome: SolveOutcome) -> Result:
         """Load the kept optimum's values and multipliers and read its :class:`Result`."""
@@ -556,8 +550,8 @@ class Mission:
         self.model.dual.clear()
         self.model.dual.update(outcome.duals)
         result = Result.from_solve(self, outcome.res, outcome.iterations, outcome.seconds, ipopt_runs=outcome.runs)
-        if outcome.checks is not None and result.ok:
-            result._checks = outcome.checks
+        if outcome.checks is not None:
+            result.set_checks(outcome.checks)
         return result
 
     # -- warm starts ------------------------------------------------------------

@@ -238,6 +238,12 @@ class Result:
             out["mesh"] = self._mesh
         return out
 
+    def set_checks(self, checks: dict) -> None:
+        """Adopt :attr:`checks` computed elsewhere for this result's own optimum (in a forked copy of
+        this process: ``solve(checks_ahead=True)``, ``design``); those computed here stay."""
+        if self._checks is None and self.ok:
+            self._checks = {k: v for k, v in checks.items() if k != "mesh"}
+
     def set_mesh_check(self, history):
         self._mesh = history
 

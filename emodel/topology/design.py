@@ -264,14 +264,10 @@ def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, prob
 
 
 def _checks_in_child(result):
-    """A forked child computing ``result``'s checks (emodel.topology.forked), or None."""
-    from emodel.topology.forked import in_child
+    """A forked child computing ``result``'s checks (emodel.processes), or None."""
+    from emodel.processes import in_child
 
-    def work():
-        result.checks  # noqa: B018  (computes and keeps them)
-        return result._checks
-
-    return in_child(work) if result.ok else None
+    return in_child(lambda: result.checks) if result.ok else None
 
 
 def _better(a, b, sense):
@@ -345,8 +341,8 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     if integer_result is not None and checking is not None:
         checks = checking.result()
         checking = None
-        if checks is not None and integer_result._checks is None:
-            integer_result._checks = checks
+        if checks is not None:
+            integer_result.set_checks(checks)
 
     best = None
     for label, result, values in candidates:
