@@ -16,6 +16,7 @@ import atexit
 import gc
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -412,6 +413,10 @@ def run(argv=None):
     code = main(argv)
     if sys.getprofile() is not None or sys.gettrace() is not None:
         sys.exit(code)   # under a profiler or debugger, which write their reports at the normal exit
+    try:   # the work is done and its output written: a late Ctrl-C has nothing left to interrupt
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:   # not the main thread
+        pass
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

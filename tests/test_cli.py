@@ -73,6 +73,18 @@ def test_the_quick_exit_flushes_output_runs_atexit_and_keeps_the_exit_code(tmp_p
     assert bad.returncode == 2 and "atexit ran" in bad.stderr
 
 
+def test_a_ctrl_c_after_the_work_is_done_changes_nothing():
+    # Ctrl-C while the output is flushed or the atexit handlers run (here: sent by one): the answer
+    # stands, with its exit code and no traceback
+    script = ("import atexit, os, signal, sys, emodel.cli\n"
+              "atexit.register(lambda: print('atexit ran', file=sys.stderr))\n"
+              "atexit.register(lambda: os.kill(os.getpid(), signal.SIGINT))\n"
+              "emodel.cli.run(sys.argv[1:])\n")
+    proc = subprocess.run([sys.executable, "-c", script, "demo"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and "HS071" in proc.stdout
+    assert "atexit ran" in proc.stderr and "KeyboardInterrupt" not in proc.stderr and "interrupted" not in proc.stderr
+
+
 def test_the_main_job_imports_neither_pandas_nor_matplotlib(tmp_path):
     # the design path needs no table and no figure (issue 12: import only what a command needs)
     script = ("import sys, json, emodel.cli\n"
