@@ -403,10 +403,10 @@ def run(argv=None):
     way, with its traceback; so does a run under a profiler or a tracer (``python -m cProfile``).
 
     The cycle collector: a command builds one large model and then mostly solves.  With Python's
-    default thresholds (700, 10, 10) it scanned the young objects some 290 times and the whole heap
-    twice in a solve or in ``design``, 0.15-0.20 s (measured with ``gc.callbacks``); here the objects
-    that exist at the start (the imported modules) are frozen out of its scans and it runs every
-    :data:`GC_THRESHOLD` allocations.
+    default thresholds (700, 10, 10) it ran some 100-140 times after the imports of ``design``,
+    0.12-0.15 s (measured with ``gc.callbacks``: ``scripts/bench_speed.py --part main``); here the
+    objects that exist at the start (the imported modules) are frozen out of its scans and it runs
+    every :data:`GC_THRESHOLD` allocations (once, 0.03 s).
     """
     gc.freeze()
     gc.set_threshold(*GC_THRESHOLD)

@@ -542,7 +542,8 @@ class Mission:
         from emodel.processes import in_child
 
         res, values, _, duals = first
-        return in_child(lambda: self._result_of(SolveOutcome(res, values, duals, res.solver.iterations, 1, 0.0)).checks)
+        outcome = SolveOutcome(res, values, duals, res.solver.iterations, 1, 0.0)
+        return in_child(lambda: self._result_of(outcome).checks)
 
     def _result_of(self, outcome: SolveOutcome) -> Result:
         """Load the kept optimum's values and multipliers and read its :class:`Result`."""

@@ -116,9 +116,10 @@ def _active_constraints(model) -> list:
 
 
 class _Symbols:
-    """Scalar SX symbols made in chunks (one CasADi call per 4096, not per symbol)."""
+    """Scalar SX symbols made in chunks (one CasADi call per chunk, not per symbol), each chunk
+    as large as all before it (64, 64, 128, ...): at most half of them go unused."""
 
-    CHUNK = 4096
+    FIRST = 64
 
     def __init__(self, prefix):
         self.prefix = prefix
@@ -127,7 +128,7 @@ class _Symbols:
 
     def new(self):
         if not self._free:
-            block = ca.SX.sym(f"{self.prefix}{len(self.items)}_", self.CHUNK)
+            block = ca.SX.sym(f"{self.prefix}{len(self.items)}_", max(self.FIRST, len(self.items)))
             self._free = ca.vertsplit(block)[::-1]
         s = self._free.pop()
         self.items.append(s)
