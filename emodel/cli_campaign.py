@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 
 def _positive_float(text):
@@ -182,11 +183,16 @@ def cmd_pareto(args):
     out = pareto_front(ac, missions, cells=cells if args.cells else None, nfe=args.nfe, scheme=args.scheme,
                        ncp=args.ncp, esc_model=args.esc_model, backend=args.backend, limits=limits,
                        prune=not args.no_prune, progress=not args.no_progress)
-    if args.plot and out["json"]["front"]:
+    interrupted = bool(out["json"]["interrupted"])
+    if args.plot and out["json"]["front"] and not interrupted:
         from emodel.topology.choice_plots import plot_front
 
         plot_front(out["json"], args.plot)
+    elif args.plot and interrupted:
+        print("note: no figure written: the run was interrupted, the front is not complete", file=sys.stderr)
     print(json.dumps(out["json"]) if args.json else out["report"])
+    if interrupted:
+        return 130   # as an interrupted command: the answer covers only what was searched
     return 0 if out["json"]["front"] else 1
 
 

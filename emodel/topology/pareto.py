@@ -129,35 +129,44 @@ class CellFront:
         self.root: dict = {}    # the root relaxation's values, carried from one level to the next
         self.relaxation_solves = self.relaxation_runs = 0
         self.truncated = False
+        self.interrupted = False   # Ctrl-C during solve(): the points found before it are kept
 
     def ideal(self) -> dict:
         """Each mission's relaxed optimum over the box alone: the cell's ideal point (heuristic bound)."""
         return {name: relaxed_bound(scorer) for name, scorer in self.scorers.items()}
 
     def solve(self, rtol=PARETO_RTOL, progress=False):
+        """The epsilon-constraint levels, each adding the front point it finds.  Ctrl-C stops it with
+        the points of the levels completed kept (``interrupted``): they are front points of this
+        cell, the front may go on beyond the last."""
         first, second = self.missions
         sense_b = self.scorers[second].ms.sense
         epsilon = None
-        for _ in range(MAX_LEVELS):
-            problem = EpsilonProblem(self.campaign, self.scorers, first, second, epsilon, backend=self.backend,
-                                     limits=self.limits, root=self.root)
-            bnb = integer_design(self.campaign, backend=self.backend, progress=progress, problem=problem)
-            self.relaxation_runs += problem.ipopt_runs
-            self.relaxation_solves += problem.evaluations
-            level = {"epsilon": epsilon, "status": bnb.status, "relaxations": problem.evaluations, "point": None}
-            self.levels.append(level)
-            if bnb.point is None:
-                break
-            point = {"NS": int(bnb.point["NS"]), "NP": int(bnb.point["NP"])}
-            values = {name: self.scorers[name].evaluate(point).objective for name in self.missions}
-            level["point"] = point
-            self.points.append({**point, "values": values, "epsilon": epsilon})
-            b = values[second]
-            step = rtol * max(abs(b), 1e-12)
-            epsilon = b - step if sense_b == "min" else b + step
-        else:
-            self.truncated = True
-        self.campaign.bound(second, None)
+        try:
+            for _ in range(MAX_LEVELS):
+                problem = EpsilonProblem(self.campaign, self.scorers, first, second, epsilon, backend=self.backend,
+                                         limits=self.limits, root=self.root)
+                bnb = integer_design(self.campaign, backend=self.backend, progress=progress, problem=problem)
+                self.relaxation_runs += problem.ipopt_runs
+                self.relaxation_solves += problem.evaluations
+                level = {"epsilon": epsilon, "status": bnb.status, "relaxations": problem.evaluations, "point": None}
+                if bnb.point is None:
+                    self.levels.append(level)
+                    break
+                point = {"NS": int(bnb.point["NS"]), "NP": int(bnb.point["NP"])}
+                values = {name: self.scorers[name].evaluate(point).objective for name in self.missions}
+                level["point"] = point
+                self.levels.append(level)
+                self.points.append({**point, "values": values, "epsilon": epsilon})
+                b = values[second]
+                step = rtol * max(abs(b), 1e-12)
+                epsilon = b - step if sense_b == "min" else b + step
+            else:
+                self.truncated = True
+        except KeyboardInterrupt:
+            self.interrupted = True
+        finally:
+            self.campaign.bound(second, None)
         return self.points
 
     def effort(self) -> dict:
@@ -219,11 +228,21 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
                 status[name] = "pruned"
                 continue
         front.solve(rtol=rtol, progress=progress)
-        status[name] = "solved" if front.points else "infeasible"
+        status[name] = "interrupted" if front.interrupted else "solved" if front.points else "infeasible"
         merged = non_dominated(merged + [{**p, "cell": name} for p in front.points], senses,
                                key=lambda p: [p["values"][m] for m in front.missions])
-    own = _own_optima(fronts, merged, list(some.missions), senses, backend, progress)
+        if front.interrupted:   # Ctrl-C: keep what was found, search no further
+            break
+    interrupted = [name for name in order if status.get(name) in (None, "interrupted")] \
+        if any(f.interrupted for f in fronts.values()) else []
+    own = {}
+    if not interrupted:
+        try:
+            own = _own_optima(fronts, merged, list(some.missions), senses, backend, progress)
+        except KeyboardInterrupt:   # the front is complete; only the missions' own optima are missing
+            interrupted = ["each mission's own optimum"]
     out = _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraft, some, own)
+    out["interrupted"] = interrupted
     return {"json": out, "report": _report(out), "fronts": fronts}
 
 
@@ -316,12 +335,18 @@ def _report(j):
              f"({b['name']}) over integer designs", "",
              f"| cell | NS x NP | {a['name']} [{a['objective']['units']}] | {b['name']} [{b['objective']['units']}] | end |",
              "|---|---|---|---|---|"]
+    if j.get("interrupted"):
+        lines[2:2] = [f"INTERRUPTED (Ctrl-C): not finished: {', '.join(j['interrupted'])}; the front below covers what "
+                      "was searched before (it may go on beyond it), and no mission's own optimum is known", ""]
     for p in j["front"]:
         end = [n for n, e in j["ends"].items() if e is p]
         lines.append(f"| {p['cell']} | {p['NS']} x {p['NP']} | {p['objectives'][a['name']]['value']:.6g} | "
                      f"{p['objectives'][b['name']]['value']:.6g} | {', '.join(_end_label(j, n) for n in end)} |")
     lines.append("")
-    if len(j["front"]) == 1:
+    if j.get("interrupted") and j["front"]:
+        lines.append(f"{len(j['front'])} non-dominated design(s) found before the interruption; the ends are the "
+                     "best found so far")
+    elif len(j["front"]) == 1:
         lines.append("one design is best for both missions: there is no trade-off in this box")
     elif j["front"]:
         ea, eb = j["ends"][a["name"]], j["ends"][b["name"]]

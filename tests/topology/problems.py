@@ -181,3 +181,17 @@ def product_point(point, warm):
 def lying_point(point, warm):
     """A solve_point whose status is none of optimal, infeasible, failed."""
     return {"status": "converged", "objective": 1.0}
+
+
+def interrupt_on_call(monkeypatch, module, name, n):
+    """``module.name`` raises KeyboardInterrupt on its ``n``-th call (Ctrl-C where it would land); the
+    other calls run the real function."""
+    calls, real = [], getattr(module, name)
+
+    def wrapped(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == n:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, wrapped)

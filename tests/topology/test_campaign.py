@@ -25,6 +25,7 @@ from emodel.topology.mission_sweep import mission_sweep
 from emodel.topology.pack_limits import PackLimits
 from emodel.topology.pareto import dominates, pareto_front
 from emodel.topology.targets import campaign_design, integer_target, within
+from tests.topology.problems import interrupt_on_call
 
 AC = emodel.load_aircraft("bwb6")
 NFE = 20
@@ -292,3 +293,25 @@ def test_cli_pareto_of_a_users_mission_file(tmp_path):
     ready = [(p["NS"], p["NP"], p["objectives"]["climb"]["value"]) for p in fronts[0]["front"]]
     users = [(p["NS"], p["NP"], p["objectives"]["my_climb"]["value"]) for p in fronts[1]["front"]]
     assert users == ready
+
+
+def test_an_interrupted_pareto_front_keeps_the_levels_it_finished(monkeypatch):
+    """Ctrl-C in the second epsilon level (where it would land: in branch and bound, whose solves are
+    real): the first level's design is kept as the front so far, marked interrupted, with no own
+    optima sought, and the report says so.  Source of the kept point: the first level is the best
+    range among the designs both missions fly, here every design of the box (the test above), so it
+    is max_range's own integer optimum under the same limit."""
+    import emodel.topology.pareto as pareto_module
+
+    ac = boxed(AC.with_cell("INR18650-30Q"), (10, 12), (14, 16))
+    limits = PackLimits(max_cells=160)
+    interrupt_on_call(monkeypatch, pareto_module, "integer_design", 2)
+    out = pareto_front(ac, ["max_range", "climb"], nfe=NFE, limits=limits)
+    j = out["json"]
+    own = integer_target(within(build_mission("max_range", limits.aircraft(ac), nfe=NFE), limits), limits=limits)
+    assert j["interrupted"] == ["INR18650-30Q"] and j["cells"][0]["status"] == "interrupted"
+    assert [(p["NS"], p["NP"]) for p in j["front"]] == [(own.point["NS"], own.point["NP"])]
+    assert j["front"][0]["objectives"]["max_range"]["value"] == pytest.approx(own.objective, rel=1e-6)
+    assert j["own_optima"] == {}
+    assert out["report"].splitlines()[2].startswith("INTERRUPTED (Ctrl-C): not finished: INR18650-30Q")
+    assert "no trade-off" not in out["report"] and "found before the interruption" in out["report"]

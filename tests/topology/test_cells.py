@@ -19,6 +19,7 @@ from emodel.topology.pack_limits import PackLimits
 from emodel.topology.targets import TargetProblem, integer_target, limited, within
 
 from tests.topology.test_campaign import AC, NFE, boxed, small_aircraft_file
+from tests.topology.problems import interrupt_on_call
 
 
 def test_pack_limits_give_each_cell_its_box():
@@ -181,16 +182,7 @@ def test_an_interrupted_cell_search_keeps_the_cells_it_searched(monkeypatch):
     import emodel.topology.cells as cells_module
 
     ac = boxed(AC, (11, 12), (15, 16))
-    calls = []
-    real = cells_module.integer_design
-
-    def interrupted_second(*args, **kwargs):
-        calls.append(1)
-        if len(calls) == 2:
-            raise KeyboardInterrupt
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(cells_module, "integer_design", interrupted_second)
+    interrupt_on_call(monkeypatch, cells_module, "integer_design", 2)
     out = design_cells(lambda a: build_mission("max_range", a, nfe=NFE), ac, ["NCR18650B", "INR21700-50E"],
                        prune=False)
     j = out["json"]
