@@ -313,7 +313,11 @@ def cmd_design(args):
     ac = _aircraft(args)
     out = design(args.mission, ac, backend=args.backend, esc_model=args.esc_model, progress=not args.no_progress,
                  plot=args.plot, jobs=args.jobs, **_transcription(args))
+    if args.plot and out["json"]["interrupted"]:
+        print("note: no figure written: the run was interrupted", file=sys.stderr)
     print(json.dumps(out["json"]) if args.json else out["report"])
+    if out["json"]["interrupted"]:
+        return 130   # as an interrupted command: the answer is the best found so far
     return 0 if out["json"]["integer"]["NS"] is not None else 1
 
 

@@ -80,7 +80,8 @@ class BnBResult:
     ``relax`` and ``evaluate``; cached and screened points are not solves.
     ``nodes`` is the log, one row per node or point looked at (a DataFrame,
     made from ``node_rows`` when it is first read).  ``status``
-    is ``'optimal'`` (search finished), ``'node_limit'``, ``'infeasible'``
+    is ``'optimal'`` (search finished), ``'node_limit'``, ``'interrupted'`` (Ctrl-C: the incumbent
+    found so far, bounded by the root relaxation), ``'infeasible'``
     (no feasible point; also when the screen rules out the whole box),
     ``'failed'`` (the root relaxation failed and no point was found) or
     ``'no_bound'`` (the root relaxation failed or was infeasible, yet a
@@ -298,6 +299,7 @@ def branch_and_bound(
     screen_limit: int = 4096,
     progress: bool = True,
     evaluate_many: Callable[[list[dict[str, int]]], list[NodeResult]] | None = None,
+    keep_on_interrupt: bool = False,
 ) -> BnBResult:
     """The integer optimum of the problem ``relax`` relaxes, inside ``bounds``.
 
@@ -335,6 +337,10 @@ def branch_and_bound(
         several points at once, without warm starts (e.g. side by side); used
         for the rounding candidates, which are evaluated before anything is
         decided on them.  Must return what ``evaluate`` would.
+    keep_on_interrupt:
+        On Ctrl-C (KeyboardInterrupt) stop and return the incumbent found so
+        far, status ``'interrupted'``, bounded by the root relaxation alone
+        (the nodes in flight are lost); by default the interruption goes on up.
     """
     if sense not in ("min", "max"):
         raise ValueError(f"sense must be 'min' or 'max', not {sense!r}")
@@ -348,75 +354,82 @@ def branch_and_bound(
     status = "optimal"
     relaxed = None
 
-    root_box = search.tighten(full_box)
-    if root_box is None:
-        search.record("root", full_box, NodeResult(SCREENED + "every point of the box"), "pruned")
-    else:
-        relaxed, solved = search.solve_box(root_box, None)
-        root_point = search.integral(relaxed, root_box) if relaxed.ok else None
-        if root_point is not None:
-            action = "incumbent" if search.offer(root_point, relaxed) else "pruned"
+    try:   # Ctrl-C: with keep_on_interrupt, stop and keep the incumbent found so far
+        root_box = search.tighten(full_box)
+        if root_box is None:
+            search.record("root", full_box, NodeResult(SCREENED + "every point of the box"), "pruned")
         else:
-            action = "branched" if relaxed.ok else "pruned"
-        root = search.record("root", root_box, relaxed, action, solved=solved)
-        if relaxed.ok and root_point is None:
-            # Rounding candidates, nearest to the relaxed optimum first.
-            values = {name: min(max(relaxed.values[name], lo), hi) for name, (lo, hi) in zip(names, root_box)}
-            sides = [sorted({math.floor(values[name]), math.ceil(values[name])}, key=lambda v: abs(v - values[name]))
-                     for name in names]
-            candidates = sorted(itertools.product(*sides),
-                                key=lambda p: sum((v - values[n]) ** 2 for n, v in zip(names, p)))
-            search.prefetch(candidates)
-            for point in candidates:
-                search.try_point("rounding", point, relaxed.warm, parent=root, depth=1)
-            for child in search.children(root_box, relaxed, root, 0):
-                heapq.heappush(heap, child)
-    for given in incumbent_points:
-        point = tuple(int(given[name]) for name in names)
-        if any(not lo <= value <= hi for value, (lo, hi) in zip(point, full_box)):
-            raise ValueError(f"incumbent point {describe_point(dict(given))} lies outside the bounds {dict(bounds)}")
-        search.try_point("given", point, relaxed.warm if relaxed is not None else None)
+            relaxed, solved = search.solve_box(root_box, None)
+            root_point = search.integral(relaxed, root_box) if relaxed.ok else None
+            if root_point is not None:
+                action = "incumbent" if search.offer(root_point, relaxed) else "pruned"
+            else:
+                action = "branched" if relaxed.ok else "pruned"
+            root = search.record("root", root_box, relaxed, action, solved=solved)
+            if relaxed.ok and root_point is None:
+                # Rounding candidates, nearest to the relaxed optimum first.
+                values = {name: min(max(relaxed.values[name], lo), hi) for name, (lo, hi) in zip(names, root_box)}
+                sides = [sorted({math.floor(values[name]), math.ceil(values[name])}, key=lambda v: abs(v - values[name]))
+                         for name in names]
+                candidates = sorted(itertools.product(*sides),
+                                    key=lambda p: sum((v - values[n]) ** 2 for n, v in zip(names, p)))
+                search.prefetch(candidates)
+                for point in candidates:
+                    search.try_point("rounding", point, relaxed.warm, parent=root, depth=1)
+                for child in search.children(root_box, relaxed, root, 0):
+                    heapq.heappush(heap, child)
+        for given in incumbent_points:
+            point = tuple(int(given[name]) for name in names)
+            if any(not lo <= value <= hi for value, (lo, hi) in zip(point, full_box)):
+                raise ValueError(f"incumbent point {describe_point(dict(given))} lies outside the bounds {dict(bounds)}")
+            search.try_point("given", point, relaxed.warm if relaxed is not None else None)
 
-    # Best-first: the heap holds unsolved nodes keyed by their parent's relaxed objective.
-    tree_solves = 0
-    while heap:
-        if not search.can_improve(heap[0][0]):
-            # Nothing left can beat the incumbent: the rest is pruned unsolved.
-            search.pruned_key = min(search.pruned_key, heap[0][0])
-            for key, _, _, _, box, _, parent, depth in sorted(heap):
-                search.record("node", box, None, "pruned", parent=parent, depth=depth)
-            heap.clear()
-            break
-        if tree_solves >= max_nodes:
-            status = "node_limit"
-            break
-        key, _, _, _, box, warm, parent, depth = heapq.heappop(heap)
-        tight = search.tighten(box)
-        if tight is None:
-            search.record("node", box, NodeResult(SCREENED + "every point of the box"), "pruned",
-                          parent=parent, depth=depth)
-            continue
-        result, solved = search.solve_box(tight, warm)
-        tree_solves += solved
-        point = search.integral(result, tight) if result.ok else None
-        if not result.ok:
-            action = "pruned"
-        elif point is not None:
-            action = "incumbent" if search.offer(point, result) else "pruned"
-        elif search.can_improve(search.key(result)):
-            action = "branched"
-        else:
-            search.pruned_key = min(search.pruned_key, search.key(result))
-            action = "pruned"
-        node = search.record("node", tight, result, action, parent=parent, depth=depth, solved=solved)
-        if action == "branched":
-            for child in search.children(tight, result, node, depth):
-                heapq.heappush(heap, child)
-        bar.total = len(search.log) + len(heap)
-
+        # Best-first: the heap holds unsolved nodes keyed by their parent's relaxed objective.
+        tree_solves = 0
+        while heap:
+            if not search.can_improve(heap[0][0]):
+                # Nothing left can beat the incumbent: the rest is pruned unsolved.
+                search.pruned_key = min(search.pruned_key, heap[0][0])
+                for key, _, _, _, box, _, parent, depth in sorted(heap):
+                    search.record("node", box, None, "pruned", parent=parent, depth=depth)
+                heap.clear()
+                break
+            if tree_solves >= max_nodes:
+                status = "node_limit"
+                break
+            key, _, _, _, box, warm, parent, depth = heapq.heappop(heap)
+            tight = search.tighten(box)
+            if tight is None:
+                search.record("node", box, NodeResult(SCREENED + "every point of the box"), "pruned",
+                              parent=parent, depth=depth)
+                continue
+            result, solved = search.solve_box(tight, warm)
+            tree_solves += solved
+            point = search.integral(result, tight) if result.ok else None
+            if not result.ok:
+                action = "pruned"
+            elif point is not None:
+                action = "incumbent" if search.offer(point, result) else "pruned"
+            elif search.can_improve(search.key(result)):
+                action = "branched"
+            else:
+                search.pruned_key = min(search.pruned_key, search.key(result))
+                action = "pruned"
+            node = search.record("node", tight, result, action, parent=parent, depth=depth, solved=solved)
+            if action == "branched":
+                for child in search.children(tight, result, node, depth):
+                    heapq.heappush(heap, child)
+            bar.total = len(search.log) + len(heap)
+    except KeyboardInterrupt:
+        if not keep_on_interrupt:
+            raise
+        status = "interrupted"
     bar.close()
     nodes = search.log
-    if relaxed is not None and not relaxed.ok:
+    if status == "interrupted":
+        # the nodes in flight are lost: only the root relaxation still bounds the rest of the box
+        bound_key = min(search.best_key, search.key(relaxed)) if relaxed is not None and relaxed.ok else math.nan
+    elif relaxed is not None and not relaxed.ok:
         # Without a root relaxation nothing bounds the optimum; given points may still be feasible.
         status, bound_key = (relaxed.status if search.best_point is None else "no_bound"), math.nan
     else:

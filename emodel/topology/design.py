@@ -141,6 +141,7 @@ class DesignProblem:
         neighbour (one variable +- 1) while one improves.  Returns (point, objective).
         """
         better = (lambda a, b: a > b) if sense == "max" else (lambda a, b: a < b)
+        self.polished = (point, objective)   # the best so far, for a caller interrupted meanwhile
         while True:
             best = None
             neighbours = []
@@ -157,6 +158,7 @@ class DesignProblem:
             if best is None:
                 return point, objective
             point, objective = best
+            self.polished = best
 
     def _set_box(self, bounds):
         for name, v in self.variables.items():
@@ -238,9 +240,11 @@ class DesignProblem:
         return self._screened[(int(point["NS"]), int(point["NP"]))]
 
 
-def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, problem=None):
+def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, problem=None, keep_on_interrupt=False):
     """Branch and bound (or enumeration) for integer NS, NP (and any user integer Var) over their box,
-    then the integer polish.  ``result.problem`` keeps the DesignProblem (its counters)."""
+    then the integer polish.  ``result.problem`` keeps the DesignProblem (its counters).
+    ``keep_on_interrupt``: Ctrl-C during branch and bound or the polish returns the best integer
+    point found so far with status 'interrupted' (otherwise KeyboardInterrupt goes on up)."""
     problem = problem or DesignProblem(ms, backend)
     bounds = dict(problem.box)
     sense = ms.sense
@@ -249,12 +253,19 @@ def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, prob
         result.problem, result.polish_solves = problem, 0
         return result
     result = branch_and_bound(problem.relax, bounds, sense, evaluate=problem.evaluate, screen=problem.screen,
-                              progress=progress, evaluate_many=problem.evaluate_many)
+                              progress=progress, evaluate_many=problem.evaluate_many,
+                              keep_on_interrupt=keep_on_interrupt)
     result.polish_solves = 0
     result.problem = problem
-    if result.point:
+    if result.point and result.status != "interrupted":   # after Ctrl-C: no polish
         before = problem.evaluations
-        point, objective = problem.polish({k: int(v) for k, v in result.point.items()}, result.objective, sense)
+        try:
+            point, objective = problem.polish({k: int(v) for k, v in result.point.items()}, result.objective, sense)
+        except KeyboardInterrupt:
+            if not keep_on_interrupt:
+                raise
+            point, objective = problem.polished   # the round in flight is lost
+            result.status = "interrupted"
         result.polish_solves = problem.evaluations - before
         if point != result.point:
             result.point, result.objective = point, objective
@@ -311,14 +322,17 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         problem.root_start = (float(guess["NS"]), float(guess["NP"]))
     except (KeyError, ValueError):
         pass   # the centre of the box
-    bnb = integer_design(ms, backend=backend, progress=progress, problem=problem)
+    bnb = integer_design(ms, backend=backend, progress=progress, problem=problem, keep_on_interrupt=True)
     root = problem.root_result
     if root is not None and root.ok:
         where = "the design method's steady-state guess" if problem.root_start else "the centre of the box"
         candidates.append((f"{where} (branch and bound's root)", root, root._values))
 
     integer_result, checking = None, None
-    if bnb.point:
+    interrupted = bnb.status == "interrupted"
+    if bnb.point and interrupted:   # Ctrl-C: the incumbent as found, no new solve
+        integer_result = problem.results.get(problem._key(bnb.point))
+    elif bnb.point:
         integer_result = problem.result_at(bnb.point)
         # the report's checks of the integer optimum (a re-simulation, ...) in a forked copy, while
         # the relaxed starts below run here: they read only the Result's own values
@@ -333,6 +347,8 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
                     candidates.append(("the integer optimum's trajectory with NS, NP freed", freed, ms.values()))
                     if not _better(integer_result.summary["objective"], freed.summary["objective"], sense):
                         break
+        except KeyboardInterrupt:   # Ctrl-C in the relaxed starts: report what was found
+            interrupted = True
         except BaseException:
             if checking is not None:
                 checking.stop()
@@ -369,7 +385,8 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         # IPOPT relaxes bounds by bound_relax_factor (1e-8); report the design inside its box
         relaxed_json.update(NS=float(min(max(NS, d.NS_min), d.NS_max)), NP=float(min(max(NP, d.NP_min), d.NP_max)),
                             objective=info.as_dict(result.summary["objective"]), status="optimal", start=label)
-    integer_json = {"NS": None, "NP": None, "objective": info.as_dict(None), "status": bnb.status}
+    integer_json = {"NS": None, "NP": None, "objective": info.as_dict(None),
+                    "status": "interrupted" if interrupted else bnb.status}
     bound_json = {"value": None, "gap": None, "certified": False, "certificate": CERTIFICATE,
                   "convention": "bound = best relaxed objective found; gap = |bound - objective| / |objective|"}
     if bnb.point:
@@ -385,9 +402,10 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
                 "transcription": [{"phase": p.name, "scheme": p.scheme, "nfe": p.nfe, "ncp": p.ncp}
                                   for p in ms.phases],
                 "objective": {"name": info.label, "sense": info.sense, "units": info.units},
-                "relaxed": relaxed_json, "integer": integer_json, "bound": bound_json, "effort": effort}
+                "relaxed": relaxed_json, "integer": integer_json, "bound": bound_json, "effort": effort,
+                "interrupted": interrupted}
     report = _report(out_json, ms, integer_result)
-    if plot:
+    if plot and not interrupted:
         from emodel.mission.plots import plot_trajectories
 
         shown = [r for r in (best[1] if best else None, integer_result) if r is not None]
@@ -413,6 +431,10 @@ def _report(j, ms, integer_result):
     lines = [f"mission {j['mission']} on {j['aircraft']} (cell {j['cell']}, {j['esc_model']} ESC model): {head}", "",
              "|          | NS      | NP      | objective    | status |",
              "|----------|---------|---------|--------------|--------|"]
+    if j.get("interrupted"):
+        lines[1:1] = ["", "INTERRUPTED (Ctrl-C): the search stopped before it finished: the integer design below is "
+                          "the best found so far, not shown to be the integer optimum; the relaxed one is the best "
+                          "relaxed solve so far"]
     if r["NS"] is not None:
         lines.append(f"| relaxed  | {r['NS']:7.3f} | {r['NP']:7.3f} | {_fmt(r['objective']['value'])} | {r['status']} |")
     else:
@@ -420,7 +442,9 @@ def _report(j, ms, integer_result):
     if i["NS"] is not None:
         lines.append(f"| integer  | {i['NS']:7d} | {i['NP']:7d} | {_fmt(i['objective']['value'])} | {i['status']} |")
     else:
-        lines.append("| integer  | -       | -       | -            | no feasible integer point |")
+        lines.append("| integer  | -       | -       | -            | " + ("none found before the interruption |"
+                                                                     if j.get("interrupted") else
+                                                                     "no feasible integer point |"))
     lines.append("")
     if r["start"]:
         lines.append(f"relaxed optimum: best of {r['starts_tried']} starts, reached from {r['start']}")

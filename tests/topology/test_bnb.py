@@ -175,3 +175,28 @@ def test_node_limit_stops_with_a_valid_bound_and_gap():
     # The root relaxation (6.3, 6.7) with f = 0 bounds every integer point from below.
     assert 0.0 <= result.bound <= result.objective
     assert result.gap == pytest.approx((result.objective - result.bound) / result.objective)
+
+
+def test_an_interrupt_in_the_tree_keeps_the_incumbent_only_when_asked():
+    """Ctrl-C in the first node after the root (raised in the second relaxation): with
+    keep_on_interrupt the best rounding candidate is returned, status 'interrupted', bounded by the
+    root relaxation (6.3, 6.7) with f = 0; without it the interruption goes on up.  Source of the
+    incumbent: brute force over the rounding square {6, 7} x {6, 7}."""
+    problem = Quadratic(q=((9.05, 3.0), (3.0, 1.05)), centre=(6.3, 6.7))
+    square = {"NS": (6, 7), "NP": (6, 7)}
+    best_rounding, best_value = problem.brute_force(square)
+    calls = []
+
+    def relax(box, warm):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return problem.relax(box, warm)
+
+    result = branch_and_bound(relax, BOX, evaluate=problem.evaluate, progress=False, keep_on_interrupt=True)
+    assert result.status == "interrupted" and result.point == best_rounding
+    assert result.objective == pytest.approx(best_value, rel=1e-12)
+    assert result.bound == pytest.approx(0.0, abs=1e-12) and result.bound <= result.objective
+    calls.clear()
+    with pytest.raises(KeyboardInterrupt):
+        branch_and_bound(relax, BOX, evaluate=problem.evaluate, progress=False)

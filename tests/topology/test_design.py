@@ -181,3 +181,21 @@ def test_branch_and_bound_translates_the_mission_once(monkeypatch):
     res = integer_design(ms, progress=False)
     assert res.nlp_solves > 1 and len(made) == 1
     assert res.point == enum.point and res.objective == pytest.approx(enum.objective, rel=1e-6)
+
+
+def test_an_interrupted_design_reports_the_best_integer_point_found_so_far(monkeypatch):
+    """Ctrl-C in branch and bound's first node after the root (where it would land: in a relaxation,
+    the solves before it real): the incumbent the rounding candidates gave is reported as the best
+    found so far, marked interrupted, with no polish.  Source: a fresh fixed-design solve at that
+    point."""
+    from emodel.topology.design import DesignProblem, design, solve_fixed
+    from tests.topology.problems import interrupt_on_call
+
+    interrupt_on_call(monkeypatch, DesignProblem, "relax", 2)
+    out = design("max_range", AC, nfe=20, progress=False)
+    j = out["json"]
+    assert j["interrupted"] is True and j["integer"]["status"] == "interrupted"
+    assert j["effort"]["polish_solves"] == 0
+    fresh, _ = solve_fixed(build_mission("max_range", AC, nfe=20), j["integer"]["NS"], j["integer"]["NP"])
+    assert j["integer"]["objective"]["value"] == pytest.approx(fresh.summary["objective"], rel=1e-9)
+    assert out["report"].splitlines()[2].startswith("INTERRUPTED (Ctrl-C): the search stopped before it finished")
