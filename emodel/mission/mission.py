@@ -277,7 +277,9 @@ class Mission:
     def fix_topology(self, *, NS=None, NP=None):
         """Fix NS and/or NP at a value (within the design box): they become parameters of
         the NLP.  (The translation of the free and of the fixed structure are both
-        cached, so relaxed and fixed solves of one mission translate once each.)"""
+        cached, so relaxed and fixed solves of one mission translate once each; branch and
+        bound pins them instead, ``emodel.solver.pin``: fixed, they stay decision variables
+        held by equal bounds, and one translation serves both.)"""
         d = self.aircraft.design
         for var, value, lo, hi, label in ((self.model.NS, NS, d.NS_min, d.NS_max, "NS"),
                                           (self.model.NP, NP, d.NP_min, d.NP_max, "NP")):

@@ -2,9 +2,11 @@
 
 The relaxed problem has NS and NP continuous in the design box; the integer
 pass (branch and bound, then a 1-opt integer polish) treats them as integers.
-The solves share two translations of the mission, cached side by side: one
-with NS and NP fixed (parameters: a point) and one with them free (a
-relaxation, whose node boxes are only bounds).
+The solves share one translation of the mission: NS, NP (and any user integer
+Var) are pinned (``emodel.solver.pin``), so at a point they are decision
+variables held by equal bounds, which IPOPT takes out of the problem, and in a
+relaxation the node's box bounds them.  Ctrl-C during the integer pass keeps the
+best integer design found so far, marked 'interrupted' (``design``).
 
 The trajectory NLP is nonconvex, so every relaxation is a local optimum.  The
 relaxed optimum is therefore solved from several starts: the paper's design
