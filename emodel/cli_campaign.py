@@ -216,15 +216,19 @@ def cmd_campaign(args):
     probe = build(ac)   # a bad file fails here, before any solve
     if not args.cells:
         out = campaign_design(limited(build, ac, limits), backend=args.backend, limits=limits,
-                              progress=not args.no_progress)
+                              progress=not args.no_progress, keep_on_interrupt=True)
         result = out["result"]
-        if args.plot and result is not None and result.ok:
+        if args.plot and out["json"]["interrupted"]:
+            print("note: no figure written: the run was interrupted", file=sys.stderr)
+        elif args.plot and result is not None and result.ok:
             from emodel.mission.plots import plot_trajectories
 
             plot_trajectories(list(result.missions.values()), path=args.plot, labels=list(result.missions),
                               title=f"{probe.model.name}: NS = {out['json']['integer']['NS']}, "
                                     f"NP = {out['json']['integer']['NP']} ({ac.cell.name})")
         print(json.dumps(out["json"]) if args.json else out["report"])
+        if out["json"]["interrupted"]:
+            return 130   # as an interrupted command: the answer is the best found so far
         return 0 if out["json"]["integer"] is not None else 1
 
     # the cell as a choice: a weighted campaign's references are the aircraft's own cell's optima, one set

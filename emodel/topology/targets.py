@@ -159,11 +159,14 @@ def standalone(campaign, name):
     return alone
 
 
-def integer_target(target, *, backend=None, limits=None, progress=False, enumerate_all=False):
+def integer_target(target, *, backend=None, limits=None, progress=False, enumerate_all=False,
+                   keep_on_interrupt=False):
     """The integer optimum of a target (branch and bound and the integer polish, or enumeration),
-    with the pack limits' screen.  Returns the BnBResult (``result.problem`` its TargetProblem)."""
+    with the pack limits' screen.  Returns the BnBResult (``result.problem`` its TargetProblem).
+    ``keep_on_interrupt``: as for ``integer_design``."""
     problem = TargetProblem(target, backend, limits)
-    return integer_design(target, backend=backend, progress=progress, enumerate_all=enumerate_all, problem=problem)
+    return integer_design(target, backend=backend, progress=progress, enumerate_all=enumerate_all, problem=problem,
+                          keep_on_interrupt=keep_on_interrupt)
 
 
 def set_references(campaign, *, backend=None, limits=None, progress=False):
@@ -186,17 +189,22 @@ def set_references(campaign, *, backend=None, limits=None, progress=False):
     return references, effort
 
 
-def campaign_design(campaign, *, backend=None, limits=None, progress=False, enumerate_all=False):
+def campaign_design(campaign, *, backend=None, limits=None, progress=False, enumerate_all=False,
+                    keep_on_interrupt=False):
     """The integer design of a campaign: for a weighted objective without references, first each
     mission's own integer optimum (its reference r_i, ``set_references``); then the campaign's integer
     optimum and its solution there.  Returns a dict: 'json', 'report', 'bnb', 'result'
-    (CampaignResult or None), 'references' ({name: {NS, NP, value}} of the computed references)."""
+    (CampaignResult or None), 'references' ({name: {NS, NP, value}} of the computed references).
+    ``keep_on_interrupt``: Ctrl-C during the campaign's integer pass reports the best integer design
+    found so far, marked interrupted (``json['interrupted']``), without solving anything more."""
     limits = limits or PackLimits()
     references, effort = set_references(campaign, backend=backend, limits=limits, progress=progress)
-    bnb = integer_target(campaign, backend=backend, limits=limits, progress=progress, enumerate_all=enumerate_all)
+    bnb = integer_target(campaign, backend=backend, limits=limits, progress=progress, enumerate_all=enumerate_all,
+                         keep_on_interrupt=keep_on_interrupt)
     problem = bnb.problem
     result = None
-    if bnb.point:
+    interrupted = bnb.status == "interrupted"
+    if bnb.point and not interrupted:   # after Ctrl-C nothing more is solved: the search's own numbers
         result, runs = solve_fixed(campaign, bnb.point["NS"], bnb.point["NP"], None, backend=backend)
         problem.ipopt_runs += runs
     effort["ipopt_runs"] += problem.ipopt_runs
@@ -207,11 +215,21 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
            "esc_model": campaign.esc_model, "missions": list(campaign.missions),
            "objective": {"name": info.label, "sense": info.sense, "units": info.units},
            "limits": limits.as_dict(), "status": bnb.status,
-           "integer": None, "references": references, "effort": effort}
+           "integer": None, "references": references, "effort": effort, "interrupted": interrupted}
     if result is not None and result.ok:
         out["integer"] = {**result.as_dict(), "NS": int(bnb.point["NS"]), "NP": int(bnb.point["NP"])}
+    elif interrupted and bnb.point:
+        out["integer"] = {"NS": int(bnb.point["NS"]), "NP": int(bnb.point["NP"]),
+                          "objective": info.as_dict(bnb.objective), "status": "interrupted"}
     report = result.report() if result is not None else (
-        f"campaign {campaign.model.name}: no feasible integer design in the box ({bnb.status})")
+        f"campaign {campaign.model.name}: no feasible integer design in the box ({bnb.status})" if not interrupted
+        else f"campaign {campaign.model.name}: " + (
+            f"best integer design found so far {bnb.point['NS']} x {bnb.point['NP']}, {info.label} = "
+            f"{bnb.objective:.6g} {info.units} (nothing more is solved after Ctrl-C: no trajectory)"
+            if bnb.point else "no integer design found before the interruption"))
+    if interrupted:
+        report = ("INTERRUPTED (Ctrl-C): the search stopped before it finished: the integer design below is the "
+                  "best found so far, not shown to be the integer optimum\n" + report)
     report += (f"\neffort: {effort['ipopt_runs']} IPOPT runs in {effort['solves']} solves "
                f"({bnb.nlp_solves} in branch and bound)")
     if result is not None:

@@ -71,20 +71,22 @@ def test_relaxed_campaign_ties_every_block_to_the_shared_design():
         assert ms.NS.value == pytest.approx(NS, abs=1e-8) and ms.NP.value == pytest.approx(NP, abs=1e-8)
 
 
+def fast_climb_campaign(aircraft):
+    """Maximise range subject to climbing 500 m in at most 71 s."""
+    campaign = Campaign(aircraft, name="range_with_fast_climb")
+    campaign.add("max_range", nfe=NFE)
+    climb = campaign.add("climb", nfe=NFE)
+    campaign.constrain("climb_time", climb.last.tf <= 71.0)
+    campaign.optimize("max_range")
+    return campaign
+
+
 def test_constrained_campaign_beats_every_feasible_design_and_meets_its_requirement():
     """Maximise range subject to climbing 500 m in at most 71 s, VTC6 cells, box 13-14 x 14-16.
     Independent sources: the minimum climb time of each design, solved alone (the requirement holds
     exactly where it is <= 71 s), and enumeration of the campaign over the box."""
     ac = boxed(AC.with_cell("US18650VTC6"), (13, 14), (14, 16))
-
-    def build(aircraft):
-        campaign = Campaign(aircraft, name="range_with_fast_climb")
-        campaign.add("max_range", nfe=NFE)
-        climb = campaign.add("climb", nfe=NFE)
-        campaign.constrain("climb_time", climb.last.tf <= 71.0)
-        campaign.optimize("max_range")
-        return campaign
-
+    build = fast_climb_campaign
     out = campaign_design(build(ac))
     answer = out["json"]["integer"]
     enum = integer_target(build(ac), enumerate_all=True)
@@ -315,3 +317,19 @@ def test_an_interrupted_pareto_front_keeps_the_levels_it_finished(monkeypatch):
     assert j["own_optima"] == {}
     assert out["report"].splitlines()[2].startswith("INTERRUPTED (Ctrl-C): not finished: INR18650-30Q")
     assert "no trade-off" not in out["report"] and "found before the interruption" in out["report"]
+
+
+def test_an_interrupted_campaign_reports_the_best_design_found_so_far(monkeypatch):
+    """Ctrl-C in the campaign's second relaxation, with keep_on_interrupt: the incumbent of the
+    rounding candidates, marked interrupted, nothing solved after it.  Source: a fresh fixed solve of
+    the same campaign at that design."""
+    from emodel.topology.design import DesignProblem, solve_fixed
+
+    ac = boxed(AC.with_cell("US18650VTC6"), (13, 14), (14, 16))
+    interrupt_on_call(monkeypatch, DesignProblem, "relax", 2)
+    out = campaign_design(fast_climb_campaign(ac), keep_on_interrupt=True)
+    j = out["json"]
+    assert j["interrupted"] is True and out["result"] is None and j["integer"]["status"] == "interrupted"
+    fresh, _ = solve_fixed(fast_climb_campaign(ac), j["integer"]["NS"], j["integer"]["NP"])
+    assert j["integer"]["objective"]["value"] == pytest.approx(fresh.as_dict()["objective"]["value"], rel=1e-9)
+    assert out["report"].startswith("INTERRUPTED (Ctrl-C)")
