@@ -242,6 +242,11 @@ class DesignProblem:
         return self._screened[(int(point["NS"]), int(point["NP"]))]
 
 
+# the report's first line after Ctrl-C (design, campaign_design)
+INTERRUPTED = ("INTERRUPTED (Ctrl-C): the search stopped before it finished: the integer design below is the best "
+               "found so far, not shown to be the integer optimum")
+
+
 def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, problem=None, keep_on_interrupt=False):
     """Branch and bound (or enumeration) for integer NS, NP (and any user integer Var) over their box,
     then the integer polish.  ``result.problem`` keeps the DesignProblem (its counters).
@@ -434,9 +439,7 @@ def _report(j, ms, integer_result):
              "|          | NS      | NP      | objective    | status |",
              "|----------|---------|---------|--------------|--------|"]
     if j.get("interrupted"):
-        lines[1:1] = ["", "INTERRUPTED (Ctrl-C): the search stopped before it finished: the integer design below is "
-                          "the best found so far, not shown to be the integer optimum; the relaxed one is the best "
-                          "relaxed solve so far"]
+        lines[1:1] = ["", f"{INTERRUPTED}; the relaxed one is the best relaxed solve so far"]
     if r["NS"] is not None:
         lines.append(f"| relaxed  | {r['NS']:7.3f} | {r['NP']:7.3f} | {_fmt(r['objective']['value'])} | {r['status']} |")
     else:

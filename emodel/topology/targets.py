@@ -14,7 +14,7 @@ import math
 from emodel.topology.bnb import NodeResult
 from emodel.mission.mission import Mission
 from emodel.topology.campaign import Campaign, CampaignError, _stem
-from emodel.topology.design import DesignProblem, _node, integer_design, relaxed_design, solve_fixed
+from emodel.topology.design import INTERRUPTED, DesignProblem, _node, integer_design, relaxed_design, solve_fixed
 from emodel.topology.pack_limits import PackLimits
 
 
@@ -228,8 +228,7 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
             f"{bnb.objective:.6g} {info.units} (nothing more is solved after Ctrl-C: no trajectory)"
             if bnb.point else "no integer design found before the interruption"))
     if interrupted:
-        report = ("INTERRUPTED (Ctrl-C): the search stopped before it finished: the integer design below is the "
-                  "best found so far, not shown to be the integer optimum\n" + report)
+        report = f"{INTERRUPTED}\n{report}"
     report += (f"\neffort: {effort['ipopt_runs']} IPOPT runs in {effort['solves']} solves "
                f"({bnb.nlp_solves} in branch and bound)")
     if result is not None:
