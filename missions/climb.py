@@ -6,7 +6,7 @@
                tf: steady level flight at h0 + dh (dh = 500 m), V(t_f) = V(0).
 """
 import emodel
-from pyomo.environ import units
+from emodel.pyo import units   # Pyomo's units (pyomo.environ.units) without pyomo.environ's plugins
 
 from emodel.mission import Mission
 from emodel.params import ClimbTable

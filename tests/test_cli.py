@@ -85,14 +85,60 @@ def test_a_ctrl_c_after_the_work_is_done_changes_nothing():
     assert "atexit ran" in proc.stderr and "KeyboardInterrupt" not in proc.stderr and "interrupted" not in proc.stderr
 
 
-def test_the_main_job_imports_neither_pandas_nor_matplotlib(tmp_path):
-    # the design path needs no table and no figure (issue 12: import only what a command needs)
+def test_the_main_job_imports_neither_pandas_nor_matplotlib_nor_pyomo_environ(tmp_path):
+    # the design path needs no table and no figure, and none of the plugins pyomo.environ imports
+    # (emodel.pyo; issue 12: import only what a command needs)
     script = ("import sys, json, emodel.cli\n"
               "code = emodel.cli.main(['design', '--mission', 'max_range', '--nfe', '10', '--json', '--no-progress'])\n"
-              "print(json.dumps(sorted(m for m in ('pandas', 'matplotlib') if m in sys.modules)))\n")
+              "print(json.dumps(sorted(m for m in ('pandas', 'matplotlib', 'pyomo.environ') if m in sys.modules)))\n")
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout.splitlines()[-1]) == []
+
+
+def _without_seconds(value):
+    """A JSON answer less its wall times (which differ from run to run)."""
+    if isinstance(value, dict):
+        return {k: _without_seconds(v) for k, v in value.items() if "seconds" not in k}
+    if isinstance(value, list):
+        return [_without_seconds(v) for v in value]
+    return value
+
+
+def test_answers_without_pyomo_environ_are_those_with_it():
+    # emodel imports Pyomo's modelling names from pyomo.core, .dae and .opt, not pyomo.environ
+    # (emodel.pyo): every scheme, a ready mission that imports units, the describe, design and a
+    # sweep must give, to the last bit, what they give in a process that imported pyomo.environ
+    # first (as a user's script does), and must not import it themselves
+    commands = [["solve", "--mission", "climb", "--ns", "10", "--np", "6", "--nfe", "8", "--json"],
+                *(["solve", "--mission", "max_range", "--ns", "10", "--np", "6", "--nfe", "6", "--scheme", scheme,
+                   "--json"] for scheme in ("trapezoidal", "radau", "legendre", "backward_euler")),
+                ["describe", "--mission", "min_capacity", "--nfe", "4", "--json"],
+                ["design", "--mission", "max_range", "--nfe", "6", "--json", "--no-progress"],
+                ["sweep", "--mission", "max_range", "--nfe", "6", "--ns", "10,11", "--np", "6", "--json",
+                 "--no-progress", "--jobs", "1"]]
+    script = ("import contextlib, io, json, sys\n"
+              "if sys.argv[1] == 'environ':\n"
+              "    import pyomo.environ\n"
+              "import emodel.cli\n"
+              "answers = []\n"
+              "for argv in json.loads(sys.argv[2]):\n"
+              "    out = io.StringIO()\n"
+              "    with contextlib.redirect_stdout(out):\n"
+              "        code = emodel.cli.main(argv)\n"
+              "    answers.append([code, json.loads(out.getvalue())])\n"
+              "print(json.dumps({'answers': answers, 'environ': 'pyomo.environ' in sys.modules}))\n")
+
+    def answers(first):
+        proc = subprocess.run([sys.executable, "-c", script, first, json.dumps(commands)], capture_output=True,
+                              text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        return json.loads(proc.stdout.splitlines()[-1])
+
+    bare, environ = answers("bare"), answers("environ")
+    assert bare["environ"] is False and environ["environ"] is True
+    assert [code for code, _ in bare["answers"]] == [0] * len(commands)
+    assert _without_seconds(bare["answers"]) == _without_seconds(environ["answers"])
 
 
 def test_a_ready_name_beside_a_local_file_of_that_name_says_which_one_runs(tmp_path):

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import pyomo.environ as pyo
 from pyomo.common.config import ConfigValue
 
-from emodel import params
+from emodel import params, pyo
 from emodel.components.atmosphere import Atmosphere
 from emodel.components.base import CONTROL, ComponentData, component_block, instance_of, time_config, units
 

@@ -51,10 +51,11 @@ import math
 import sys
 from dataclasses import dataclass
 
-import pyomo.environ as pyo
 from pyomo.common.config import Bool, ConfigDict, ConfigValue
 from pyomo.core.base.block import BlockData, declare_custom_block
 from pyomo.dae import ContinuousSet, DerivativeVar
+
+from emodel import pyo
 
 units = pyo.units
 

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 from pyomo.common.config import ConfigValue
-import pyomo.environ as pyo
 
-from emodel import params
+from emodel import params, pyo
 from emodel.components.base import SECONDS_PER_HOUR, ComponentData, component_block, instance_of, time_config, units
 
 __all__ = ["Cell"]

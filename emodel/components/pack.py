@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import pyomo.environ as pyo
 from pyomo.common.config import Bool, ConfigValue
 from pyomo.core.base.var import VarData
 
-from emodel import params
+from emodel import params, pyo
 from emodel.components.base import SECONDS_PER_HOUR, ComponentData, component_block, instance_of, time_config, units
 
 __all__ = ["Pack", "declare_topology"]

@@ -8,10 +8,9 @@ steady-flight screen and ``path_limits`` build one at a steady point.
 
 from __future__ import annotations
 
-import pyomo.environ as pyo
 from pyomo.common.config import ConfigValue, In
 
-from emodel import params
+from emodel import params, pyo
 from emodel.components.airframe import Airframe
 from emodel.components.base import ComponentData, component_block, instance_of, time_config, units
 from emodel.components.propulsion import Propulsion

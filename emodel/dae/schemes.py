@@ -31,7 +31,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pyomo.environ as pyo
+
+from emodel import pyo
 
 __all__ = ["SCHEMES", "Scheme", "scheme", "discretize", "quadrature_weights", "elements"]
 
@@ -85,7 +86,12 @@ def discretize(block, tau, *, scheme_name, nfe, ncp=None, controls=(), owner=Non
     s = scheme(scheme_name)
     if s.name == "trapezoidal":
         pyo.TransformationFactory("emodel.trapezoidal").apply_to(block, wrt=tau, nfe=nfe)
-    elif s.name == "backward_euler":
+        return
+    # pyomo.dae's own schemes register themselves when their module is imported (pyomo.environ
+    # would import them; emodel does not import pyomo.environ: emodel.pyo)
+    from pyomo.dae.plugins import colloc, finitedifference  # noqa: F401
+
+    if s.name == "backward_euler":
         pyo.TransformationFactory("dae.finite_difference").apply_to(block, wrt=tau, nfe=nfe, scheme="BACKWARD")
     else:
         pyo.TransformationFactory("dae.collocation").apply_to(

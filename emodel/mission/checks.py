@@ -47,9 +47,9 @@ import sys
 
 import casadi as ca
 import numpy as np
-import pyomo.environ as pyo
 from pyomo.core.expr.calculus.derivatives import differentiate
 
+from emodel import pyo
 from emodel.components.base import ALGEBRAIC, CONTROL, STATE
 from emodel.dae import schemes
 from emodel.solver.translate import Translator

@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import json
 
-import pyomo.environ as pyo
 from pyomo.core.base.expression import ExpressionData, ScalarExpression
 from pyomo.core.base.units_container import _PyomoUnit
 from pyomo.core.expr import numeric_expr as nx
 from pyomo.core.expr.numvalue import NumericConstant, native_numeric_types
 
+from emodel import pyo
 from emodel.components.base import ALGEBRAIC, CONTROL, OUTPUT, STATE, format_quantity
 from emodel.dae import schemes
 

@@ -12,9 +12,8 @@ a mission states (``phase.path`` and friends): nothing is listed twice.
 from __future__ import annotations
 
 import numpy as np
-import pyomo.environ as pyo
 
-from emodel import steady
+from emodel import pyo, steady
 
 SPEEDS = 48  # airspeeds tried between V_min and V_max
 

@@ -160,7 +160,7 @@ def build_mission(name_or_path, aircraft, *, NS=None, NP=None, esc_model=None, d
         raise MissionFileError(f"{path}: build() returned {type(mission).__name__}, not an emodel.mission.Mission")
     if not mission.phases:
         raise MissionFileError(f"{path}: build() returned a mission with no phase (call mission.add_phase)")
-    import pyomo.environ as pyo
+    from emodel import pyo
 
     objectives = list(mission.model.component_objects(pyo.Objective, active=True))
     if len(objectives) != 1 or mission.objective_info is None:

@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-import pyomo.environ as pyo
 from pyomo.dae import ContinuousSet
 
+from emodel import pyo
 from emodel.components import Vehicle
 from emodel.components.base import CONTROL, STATE, units
 from emodel.dae import schemes

@@ -16,7 +16,8 @@ import json
 import math
 
 import numpy as np
-import pyomo.environ as pyo
+
+from emodel import pyo
 
 TC = pyo.TerminationCondition
 

@@ -30,7 +30,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import pyomo.environ as pyo
 from pyomo.core.base.suffix import Suffix
 from pyomo.core.expr.numvalue import native_numeric_types
 from pyomo.core.expr.relational_expr import (
@@ -40,6 +39,7 @@ from pyomo.core.expr.relational_expr import (
 )
 from pyomo.dae import DerivativeVar
 
+from emodel import pyo
 from emodel.solver.translate import TranslationError, Translator, div, sub
 
 INF = math.inf

@@ -22,9 +22,9 @@ from __future__ import annotations
 import time
 import weakref
 
-import pyomo.environ as pyo
 from pyomo.opt import SolverFactory, SolverResults, SolverStatus, TerminationCondition as TC
 
+from emodel import pyo
 from emodel.solver.backends import BACKENDS, CALLBACK_BACKENDS, DEFAULT_BACKEND
 from emodel.solver.nlp import PyomoNLP
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pyomo.environ as pyo
 
+from emodel import pyo
 from emodel.topology.design import relaxed_design
 
 

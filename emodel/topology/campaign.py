@@ -42,9 +42,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pyomo.environ as pyo
 from pyomo.core.expr.visitor import identify_variables
 
+from emodel import pyo
 from emodel.components.base import unit_text
 from emodel.components.pack import declare_topology
 from emodel.mission import diagnose

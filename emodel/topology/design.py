@@ -26,8 +26,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pyomo.environ as pyo
 
+from emodel import pyo
 from emodel.mission import diagnose
 from emodel.solver.nlp import pin
 from emodel.topology.bnb import NodeResult, branch_and_bound, enumerate_box

@@ -35,8 +35,7 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-import pyomo.environ as pyo
-
+from emodel import pyo
 from emodel.processes import can_fork, in_child
 
 Task = tuple[Callable[[Any], None], Mapping[str, Any]]   # (prepare(ms), keyword arguments of solve_outcome)
