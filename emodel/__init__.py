@@ -1,7 +1,9 @@
 """emodel: battery-pack topology and trajectory optimisation for small electric aircraft.
 
 Importing emodel registers the Pyomo solver ``SolverFactory('emodel_ipopt')``
-and the transformation ``TransformationFactory('emodel.trapezoidal')``.
+and the transformation ``TransformationFactory('emodel.trapezoidal')``.  It does
+not import ``pyomo.environ`` (:mod:`emodel.pyo`): a script that uses Pyomo's
+plugins (its solver interfaces, writers, GDP, ...) imports it itself.
 """
 import emodel.dae  # noqa: F401  (registers emodel.trapezoidal)
 import emodel.solver  # noqa: F401  (registers emodel_ipopt)
