@@ -105,18 +105,26 @@ def _without_seconds(value):
     return value
 
 
-def test_answers_without_pyomo_environ_are_those_with_it():
+def test_answers_without_pyomo_environ_are_those_with_it(tmp_path):
     # emodel imports Pyomo's modelling names from pyomo.core, .dae and .opt, not pyomo.environ
-    # (emodel.pyo): every scheme, a ready mission that imports units, the describe, design and a
-    # sweep must give, to the last bit, what they give in a process that imported pyomo.environ
-    # first (as a user's script does), and must not import it themselves
+    # (emodel.pyo): every scheme, a ready mission that imports units, describe, design (one cell
+    # and two), a sweep, the mesh check, the dynamic mode with its table and figure, a Pareto front
+    # and a campaign must give, to the last bit, what they give in a process that imported
+    # pyomo.environ first (as a user's script does), and must not import it themselves
     commands = [["solve", "--mission", "climb", "--ns", "10", "--np", "6", "--nfe", "8", "--json"],
                 *(["solve", "--mission", "max_range", "--ns", "10", "--np", "6", "--nfe", "6", "--scheme", scheme,
                    "--json"] for scheme in ("trapezoidal", "radau", "legendre", "backward_euler")),
                 ["describe", "--mission", "min_capacity", "--nfe", "4", "--json"],
                 ["design", "--mission", "max_range", "--nfe", "6", "--json", "--no-progress"],
                 ["sweep", "--mission", "max_range", "--nfe", "6", "--ns", "10,11", "--np", "6", "--json",
-                 "--no-progress", "--jobs", "1"]]
+                 "--no-progress", "--jobs", "1"],
+                ["solve", "--mission", "max_range", "--ns", "10", "--np", "6", "--nfe", "6", "--check-mesh", "--json"],
+                ["solve", "--mission", "climb", "--ns", "10", "--np", "6", "--nfe", "6", "--dynamic", "--scheme", "radau",
+                 "--json", "--csv", str(tmp_path / "t.csv"), "--plot", str(tmp_path / "t.png")],
+                ["design", "--mission", "max_range", "--nfe", "6", "--cells", "NCR18650B,INR21700-50E", "--json",
+                 "--no-progress"],
+                ["pareto", "--missions", "max_range,climb", "--nfe", "6", "--json", "--no-progress"],
+                ["campaign", "range_with_climb_and_reserve", "--nfe", "6", "--json", "--no-progress"]]
     script = ("import contextlib, io, json, sys\n"
               "if sys.argv[1] == 'environ':\n"
               "    import pyomo.environ\n"
@@ -137,7 +145,9 @@ def test_answers_without_pyomo_environ_are_those_with_it():
 
     bare, environ = answers("bare"), answers("environ")
     assert bare["environ"] is False and environ["environ"] is True
-    assert [code for code, _ in bare["answers"]] == [0] * len(commands)
+    # every command but the campaign succeeds (at nfe 6 the campaign finds no design that meets its
+    # requirements: exit 1, compared with pyomo.environ's below like everything else)
+    assert [code for code, _ in bare["answers"][:-1]] == [0] * (len(commands) - 1)
     assert _without_seconds(bare["answers"]) == _without_seconds(environ["answers"])
 
 
