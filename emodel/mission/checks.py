@@ -847,6 +847,10 @@ def mesh_lines(m) -> list[str]:
         if m.get("starts") and len(m["starts"]) > 1:
             lines.append("check       mesh: each start refined on its own mesh, the best kept: "
                          + ", ".join("failed" if v is None else f"{v:.6g}" for v in m["starts"]))
+        if m.get("merged_starts"):
+            lines.append(f"check       mesh: {m['merged_starts']} more start(s) ended at the optimum another start "
+                         f"reached on the starting mesh (every variable within {m['same_point']:g}, relative): "
+                         "refined once")
     c = m.get("confirmation")
     if c is not None:
         if c.get("change") is None:

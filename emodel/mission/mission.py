@@ -472,9 +472,9 @@ class Mission:
         twin.discretize()
         for call, arguments in self._replay:
             if call == "constrain":
-                twin.constrain(arguments["name"], _transplant(arguments["relation"], twin.model))
+                twin.constrain(arguments["name"], transplant(arguments["relation"], twin.model))
             elif call == "objective":
-                expr = _transplant(arguments["expr"], twin.model)
+                expr = transplant(arguments["expr"], twin.model)
                 twin._objective(expr, arguments["sense"], arguments["name"], arguments["label"])
             else:
                 getattr(twin, call)(**arguments)
@@ -671,6 +671,11 @@ class Mission:
         from emodel.mission import refinement
 
         starts = [s for k, s in enumerate(outcome.starts or [outcome]) if k == 0 or _ok(s.res)]
+        # a start that ended at the optimum an earlier one reached (every variable within SAME_POINT)
+        # is that optimum: refining it again would repeat the same passes (on bwb6's max_range and
+        # min_capacity the climb-and-glide start ends within 1e-8 of the level one)
+        distinct = [s for k, s in enumerate(starts) if not any(_same_point(s.values, t.values) for t in starts[:k])]
+        merged, starts = len(starts) - len(distinct), distinct
         # the second start's refinement in a forked copy while the first one's runs here (two cores:
         # half the wall time); a copy that fails hands back None and the work is done here
         aside = self._refine_aside(starts[1], settings, backend, options) if len(starts) == 2 else None
@@ -695,8 +700,8 @@ class Mission:
             sum(p.get("iterations") or 0 for p in r.checks.get("mesh", {}).get("passes", [])[1:])
             for r in finals if r.ok), runs=outcome.runs + passes,
             seconds=time.perf_counter() - outcome.started)
-        if len(finals) > 1:
-            best.note_starts([r.summary["objective"] for r in finals])
+        if len(finals) > 1 or merged:
+            best.note_starts([r.summary["objective"] for r in finals], merged=merged, same_point=SAME_POINT)
         return best
 
     def solve_outcome(self, *, backend=None, options=None, tee=False, initialize=True, restarts=None) -> SolveOutcome:
@@ -883,6 +888,17 @@ def _clip(value, lo, hi):
     return value
 
 
+SAME_POINT = 1e-6   # two optima are one point when every variable agrees to this, relative to max(1, |value|)
+
+
+def _same_point(a, b) -> bool:
+    """True when the variable vectors ``a`` and ``b`` (Mission.values) are one point, to SAME_POINT."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    both = np.isfinite(a) & np.isfinite(b)
+    return bool(np.array_equal(np.isfinite(a), np.isfinite(b))
+                and np.all(np.abs(a[both] - b[both]) <= SAME_POINT * np.maximum(1.0, np.abs(a[both]))))
+
+
 def _ok(res):
     return res.solver.termination_condition in (pyo.TerminationCondition.optimal,
                                                 pyo.TerminationCondition.locallyOptimal)
@@ -929,22 +945,30 @@ def _check_finite(expr, what):
             raise MissionError(f"{what}: the number {value!s:.40} is not finite ({expr!s:.100})")
 
 
+def _name(component, model) -> str:
+    """``component``'s name relative to the mission's ``model`` (the same whether the model stands alone
+    or is a campaign's block)."""
+    return component.getname(fully_qualified=True, relative_to=model)
+
+
 def _component_names(model) -> set:
-    return {c.name for c in model.component_objects(descend_into=True)}
+    return {_name(c, model) for c in model.component_objects(descend_into=True)}
 
 
 def _inactive_rows(model) -> set:
     """The names of the model's deactivated constraint rows (and of whole deactivated constraints)."""
-    return {c.name for c in model.component_data_objects(pyo.Constraint, descend_into=True) if not c.active} | \
-        {c.name for c in model.component_objects(pyo.Constraint, descend_into=True) if not c.active}
+    return {_name(c, model) for c in model.component_data_objects(pyo.Constraint, descend_into=True) if not c.active} | \
+        {_name(c, model) for c in model.component_objects(pyo.Constraint, descend_into=True) if not c.active}
 
 
-def _transplant(expr, model):
-    """``expr`` rewritten on the components of the same name in ``model``."""
+def transplant(expr, model, *, relative_to=None):
+    """``expr`` rewritten on the components of the same name in ``model`` (names relative to the block
+    ``relative_to`` if given: a mission's block inside a campaign, for the mission built alone)."""
     mapping = {}
     for node in _nodes(expr):
         if isinstance(node, (VarData, ScalarVar, ParamData, ScalarParam, ExpressionData, ScalarExpression)):
-            twin = model.find_component(node.name)
+            twin = model.find_component(node.name if relative_to is None else
+                                        node.getname(fully_qualified=True, relative_to=relative_to))
             if twin is None:
                 raise MissionError(f"refine: {node.name} does not exist on the finer mesh (a node of the "
                                    "coarse mesh); state the constraint with phase.start/end or phase.path")

@@ -255,7 +255,8 @@ def refine(result, settings: MeshSettings, *, backend=None, options=None, progre
                               f"{settings.max_intervals} (max_intervals): {budget.cost(total)}")
             break
         t0 = time.perf_counter()
-        twin = current.mission.remesh(points)
+        with current._restored():   # the start of the pass is this answer (its model may have been solved since)
+            twin = current.mission.remesh(points)
         r = twin.solve(mesh="fixed", backend=backend, options=opts, initialize=False, restarts=(), screen=False)
         if not r.ok:   # from the near start the barrier method may stall: IPOPT's own start
             twin = current.mission.remesh(points)

@@ -290,10 +290,14 @@ class Result:
         if self._mesh is not None:
             self._mesh = {**self._mesh, "start_mesh": note}
 
-    def note_starts(self, objectives) -> None:
-        """The refined objective each start reached (the best is this result's)."""
+    def note_starts(self, objectives, *, merged=0, same_point=None) -> None:
+        """The refined objective each start reached (the best is this result's); ``merged``: starts
+        that ended at an optimum another start had reached (every variable within ``same_point``,
+        relative), refined once with it."""
         if self._mesh is not None:
             self._mesh = {**self._mesh, "starts": [None if v is None else float(v) for v in objectives]}
+            if merged:
+                self._mesh.update(merged_starts=int(merged), same_point=same_point)
 
     def confirm_mesh(self, settings, *, backend=None, options=None) -> None:
         """One more solve on this result's mesh with every element halved, started from this answer:

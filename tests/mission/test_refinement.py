@@ -193,3 +193,47 @@ def test_a_row_deactivated_by_hand_stays_deactivated_on_the_refined_mesh():
         t = result.trajectory
         assert abs(t["V"].iloc[-1] - t["V"].iloc[0]) > 1.0   # free end speed, as deactivated
     assert not refined.mission.model.boundary[len(refined.mission.model.boundary)].active
+
+
+# -- starts and warm results ------------------------------------------------------------------------
+def test_one_point_to_a_millionth_is_one_point():
+    """Closed forms of the rule: a relative difference of 5e-7 is one point, 2e-6 is another; an
+    absolute difference of 5e-7 near zero is one point (the scale is max(1, |value|)); a value known
+    in one vector only is another point."""
+    from emodel.mission.mission import _same_point
+
+    a = np.array([1000.0, 0.0, -2.0])
+    assert _same_point(a, a * (1 + 5e-7))
+    assert not _same_point(a, a * (1 + 2e-6))
+    assert _same_point(a, a + np.array([0.0, 5e-7, 0.0]))
+    assert not _same_point(a, np.array([1000.0, np.nan, -2.0]))
+
+
+def test_starts_that_end_at_one_optimum_are_refined_once_with_the_same_answer():
+    """max_range at 10 x 6 takes a second (climb-and-glide) start, which ends at the level start's
+    optimum; refining both would repeat the same passes.  Source: the same mission refined from its
+    first start alone (restarts=()), an independent run: the same objective to the last digit and the
+    same final mesh; the report says the start was merged."""
+    both = build_mission("max_range", AC, NS=10, NP=6, nfe=30).solve(mesh="auto")
+    alone = build_mission("max_range", AC, NS=10, NP=6, nfe=30).solve(mesh="auto", restarts=())
+    m = both.checks["mesh"]
+    assert m["merged_starts"] == 1 and m["same_point"] == 1e-6
+    assert both.summary["objective"] == alone.summary["objective"]
+    assert [p.nfe for p in both.mission.phases] == [p.nfe for p in alone.mission.phases]
+    assert any("refined once" in line for line in both.report().splitlines())
+
+
+def test_refining_a_result_whose_model_was_solved_since_starts_from_that_result():
+    """refine(result) after the same mission was solved at another design must start from the result's
+    own values, not from the model's latest ones.  Source: the same result refined right after its own
+    solve (a fresh mission): the same objective."""
+    from emodel.mission.refinement import refine
+
+    settings = MeshSettings.of("auto")
+    fresh = build_mission("max_range", AC, NS=10, NP=6, esc_model="power", nfe=30)
+    expected = refine(fresh.solve(mesh="fixed", restarts=()), settings).summary["objective"]
+    ms = build_mission("max_range", AC, NS=10, NP=6, esc_model="power", nfe=30)
+    first = ms.solve(mesh="fixed", restarts=())
+    ms.fix_topology(NS=11, NP=7)
+    ms.solve(mesh="fixed", restarts=())   # the model now holds another design's trajectory
+    assert refine(first, settings).summary["objective"] == pytest.approx(expected, rel=1e-9)
