@@ -10,7 +10,7 @@ import sys
 
 from emodel.cli.options import emit, study_notes, write_output
 from emodel.cli.options import (
-    FIGURE_SUFFIXES, UsageError, add_cell_choice, add_common, add_scheduler, aircraft, cell_list, check_limits,
+    FIGURE_SUFFIXES, UsageError, add_cell_choice, add_common, add_mesh, add_scheduler, aircraft, cell_list, check_limits,
     cluster, output_path, pack_limits, transcription,
 )
 
@@ -24,6 +24,7 @@ def add_pareto(sub):
     p.add_argument("--plot", metavar="PNG", help="write the front in objective space")
     p.add_argument("--no-prune", action="store_true",
                    help="with --cells: compute every cell's front (no pruning by ideal points)")
+    add_mesh(p)
     add_scheduler(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_pareto)
@@ -38,6 +39,7 @@ def add_campaign(sub):
     add_cell_choice(p)
     p.add_argument("--plot", metavar="PNG", help="with --cells: each cell's best; otherwise the trajectories")
     p.add_argument("--no-prune", action="store_true", help="with --cells: branch and bound for every cell")
+    add_mesh(p)
     add_scheduler(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_campaign)
@@ -70,7 +72,7 @@ def cmd_pareto(args):
                            backend=args.backend, limits=limits, prune=not args.no_prune,
                            progress=not args.no_progress, jobs=workers or 1, **mesh)
     interrupted = bool(out["json"]["interrupted"])
-    study_notes(out, args, ac, compared="the front's designs")
+    study_notes(out, args, ac, compared="the front's designs", refined=out["json"]["mesh"]["front_refined"])
     emit(json.dumps(out["json"]) if args.json else out["report"])
     if args.plot and out["json"]["front"] and not interrupted:
         from emodel.studies.choice_plots import plot_front
@@ -93,6 +95,7 @@ def cmd_campaign(args):
     cells, limits = cell_list(args, ac), pack_limits(args)
     check_limits(limits, ac, cells)
     mesh = transcription(args)
+    del mesh["mesh"], mesh["mesh_tol"]   # the starting meshes; refinement is campaign_design's
 
     def build(aircraft):
         return build_campaign(args.file, aircraft, esc_model=args.esc_model, **mesh)
@@ -102,9 +105,10 @@ def cmd_campaign(args):
         return _campaign_cells(args, build, ac, cells, limits, title=probe.model.name)
     with cluster(args) as workers:
         out = campaign_design(limited(build, ac, limits), backend=args.backend, limits=limits,
-                              progress=not args.no_progress, keep_on_interrupt=True, jobs=workers or 1)
+                              progress=not args.no_progress, keep_on_interrupt=True, jobs=workers or 1,
+                              mesh=args.mesh, mesh_tol=args.mesh_tol)
     result = out["result"]
-    study_notes(out, args, ac, compared="the designs")
+    study_notes(out, args, ac, compared="the designs", refined=out["json"]["mesh"]["mode"] == "auto")
     emit(json.dumps(out["json"]) if args.json else out["report"])
     if args.plot and out["json"]["interrupted"]:
         print("note: no figure written: the run was interrupted", file=sys.stderr)

@@ -334,15 +334,17 @@ def intervals_text(args) -> str:
     return f"--nfe {args.nfe} per phase" if getattr(args, "nfe", None) else "the mission's intervals per phase"
 
 
-def study_notes(out, args, ac, *, compared="the designs"):
+def study_notes(out, args, ac, *, compared="the designs", refined=False):
     """What a study over designs (design --cells, pareto, campaign) solved: the formulation, into its JSON
-    and its report, and the mesh it compared them on (the starting mesh: one mesh for every design)."""
+    and its report, and the mesh it compared them on (the starting mesh: one mesh for every design;
+    ``refined``: the study's report says itself how its choice was refined)."""
     per_phase = intervals_text(args)
     out["json"]["formulation"] = ac.formulation
-    notes = [f"formulation: {ac.formulation}",
-             f"mesh: {compared} compared on the starting mesh ({per_phase}), not refined (adaptive refinement is "
-             "design's: `emodel design` refines one mission's integer optimum and compares its neighbours on its "
-             "final mesh)"]
+    notes = [f"formulation: {ac.formulation}"]
+    if not refined:
+        notes.append(f"mesh: {compared} compared on the starting mesh ({per_phase}), not refined (adaptive refinement "
+                     "is design's: `emodel design` refines one mission's integer optimum and compares its neighbours "
+                     "on its final mesh)")
     lines = out["report"].split("\n")
     out["report"] = "\n".join(lines[:1] + notes + lines[1:])   # under the report's first line, as design's
     return out

@@ -6,7 +6,8 @@ import contextlib
 import json
 import time
 
-from emodel.cli.options import OutputError, emit, intervals_text, write_output
+from emodel.cli.options import OutputError, add_mesh, emit, intervals_text, write_output
+from emodel.studies.reports import final_mesh_text
 from emodel.cli.options import (
     FIGURE_SUFFIXES, add_common, add_scheduler, aircraft, check_topology, cluster, output_path, positive_int, transcription,
 )
@@ -53,6 +54,7 @@ def add_sweep(sub):
                         "another local optimum than solve's there, which starts from the steady state)")
     p.add_argument("--no-warm-start", action="store_true", help=argparse.SUPPRESS)   # the default; old scripts
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_mesh(p)
     p.set_defaults(run=cmd_sweep)
 
 
@@ -68,17 +70,20 @@ def cmd_sweep(args):
     check_topology(ac, min(ns), min(np_))
     check_topology(ac, max(ns), max(np_))
     t0 = time.perf_counter()
+    grid = transcription(args)
+    mesh = {"mesh": grid.pop("mesh"), "mesh_tol": grid.pop("mesh_tol")}
     with cluster(args) as workers, _out_written():
         source = ac if args.cell or args.thermal else args.aircraft   # --thermal travels in the aircraft
         df = mission_sweep(args.mission, source, ns=ns, np_=np_, backend=args.backend,
                            esc_model=args.esc_model, jobs=args.jobs, executor=workers and workers.executor(),
-                           out=args.out, warm_start=args.warm_start, progress=not args.no_progress,
-                           **transcription(args))
-    wall = time.perf_counter() - t0
+                           out=args.out, warm_start=args.warm_start, progress=not args.no_progress, **grid)
     objective = df.attrs["objective"]
+    refined = _refined_best(df, objective, args, ac, ns, np_, grid, mesh)
+    wall = time.perf_counter() - t0
     starts = STARTS[args.warm_start]
-    emit(json.dumps({"objective": objective, "starts": starts, "points": json.loads(df.to_json(orient="records"))})
-         if args.json else _summary(df, objective, wall, args, ac))
+    emit(json.dumps({"objective": objective, "starts": starts, "formulation": ac.formulation,
+                     "refined": refined and refined["json"], "points": json.loads(df.to_json(orient="records"))})
+         if args.json else _summary(df, objective, wall, args, ac, refined))
     if args.plot:
         write_output("--plot", args.plot, lambda: plot_sweep(df, args.plot, mission=args.mission, aircraft=ac))
     return 0
@@ -100,25 +105,65 @@ STARTS = {False: "as solve: the steady-state start and the mission's second star
           True: "a warm-start chain along NP: a point can settle in another local optimum than solve's there"}
 
 
-def _summary(df, objective, wall, args, ac):
-    """The report of a sweep: its counts, its best point, its table."""
+def _best(df, objective):
+    """The best optimal row of the sweep's table, or None."""
+    ok = df["status"].astype(str) == "optimal"
+    if not ok.any():
+        return None
+    return df[ok].sort_values("objective", ascending=objective["sense"] == "min").iloc[0]
+
+
+def _refined_best(df, objective, args, ac, ns, np_, grid, mesh):
+    """The sweep's best point refined and compared with its grid neighbours on its final mesh
+    (emodel.studies.design.refine_choice), or None (--mesh fixed, or no optimal point)."""
+    from emodel.studies.design import refine_choice
+
+    best = _best(df, objective)
+    if best is None:
+        return None
+    try:
+        return refine_choice(args.mission, ac, {"NS": int(best["NS"]), "NP": int(best["NP"])}, float(best["objective"]),
+                             box={"NS": (min(ns), max(ns)), "NP": (min(np_), max(np_))}, backend=args.backend,
+                             esc_model=args.esc_model, jobs=args.jobs, **grid, **mesh)
+    except KeyboardInterrupt:   # Ctrl-C in the refinement: the sweep's table is complete
+        return {"json": {"status": "interrupted"}, "result": None}
+
+
+def _summary(df, objective, wall, args, ac, refined=None):
+    """The report of a sweep: its counts, its best point (refined), its table."""
     d = ac.design
     status = df["status"].astype(str)
     ok = status == "optimal"
     infeasible = status.str.startswith("infeasible") | status.str.startswith("screened")
     lines = [f"{len(df)} points in {wall:.1f} s: {int(ok.sum())} optimal, {int(infeasible.sum())} infeasible, "
              f"{int(status.str.startswith('failed').sum())} failed"]
-    if ok.any():
-        best = df[ok].sort_values("objective", ascending=objective["sense"] == "min").iloc[0]
-        full = set(df["NS"]) == set(range(d.NS_min, d.NS_max + 1)) and set(df["NP"]) == set(range(d.NP_min, d.NP_max + 1))
-        what = "integer optimum over the design box" if full else "best grid point"
-        lines.append(f"{what}: NS = {int(best['NS'])}, NP = {int(best['NP'])}, {objective['sense']} "
+    best = _best(df, objective)
+    full = set(df["NS"]) == set(range(d.NS_min, d.NS_max + 1)) and set(df["NP"]) == set(range(d.NP_min, d.NP_max + 1))
+    what = "integer optimum over the design box" if full else "best grid point"
+    r = refined and refined["json"]
+    if best is not None:
+        on = " on the starting mesh" if r is not None else ""
+        lines.append(f"{what}{on}: NS = {int(best['NS'])}, NP = {int(best['NP'])}, {objective['sense']} "
                      f"{objective['name']} = {best['objective']:.6g} {objective['units']}"
                      + (f" (each point started from {STARTS[True]})" if args.warm_start else ""))
+    if r is not None and r.get("objective") is not None:
+        lines.append(f"{what} on its final mesh: NS = {r['NS']}, NP = {r['NP']}, {objective['sense']} {objective['name']} "
+                     f"= {r['objective']:.6g} {objective['units']}")
     lines.append(f"formulation: {ac.formulation}")
-    lines.append(f"mesh: every point on the starting mesh ({intervals_text(args)}), not refined, so that the points are "
-                 "compared on one mesh; their checks say how resolved each is, and `emodel design` refines the "
-                 "integer optimum and compares its neighbours on its final mesh")
+    if r is not None and r.get("objective") is not None:
+        warned = r["warnings"]
+        lines.append(final_mesh_text(r, r["search_intervals"], searched="the sweep solved every point",
+                                     what=f"the {what}", box="the grid",
+                                     checks=f"{len(warned)} warning(s) below" if warned else "its checks pass"))
+        lines += [f"warning (refined {what}): {w}" for w in warned]
+    else:
+        if r is not None:
+            lines.append(f"mesh: refining the {what} did not end optimal ({r['status']}): its value is the starting "
+                         "mesh's")
+        why = "no optimal point to refine" if best is None else "the best point not refined (mesh fixed)" \
+            if r is None else "the best point's refinement failed"
+        lines.append(f"mesh: every point on the starting mesh ({intervals_text(args)}), {why}; their checks say how "
+                     "resolved each is")
     if args.out:
         lines.append(f"table: {args.out}")
     return "\n".join(lines)

@@ -199,6 +199,18 @@ class Campaign:
         block.add_component(name, pyo.Constraint(expr=relation))
         return block.component(name)
 
+    def own_objective(self, name):
+        """A context in which mission ``name``'s own objective is active (the campaign deactivates it),
+        for a solve of that mission alone: ``with campaign.own_objective(name): ms.solve(...)``."""
+        self._mission(name)
+        return _own_objective(self, name)
+
+    def requirements_on(self, name) -> list[tuple[str, object]]:
+        """(name, relation) of the requirements that live in mission ``name``'s block (on its quantities
+        alone), in the order they were stated."""
+        self._mission(name)
+        return [(req, relation) for req, (relation, _, home) in self._requirements.items() if home == name]
+
     @property
     def decomposes(self) -> bool:
         """True when a fixed-design solve splits into each mission's own solve: the objective is one

@@ -164,6 +164,44 @@ def standalone(campaign, name):
     return alone
 
 
+def refine_missions(campaign, NS, NP, settings, *, backend=None) -> dict:
+    """The campaign's missions at the integer design (NS, NP), each built alone with the requirements
+    on its own quantities (``standalone``, ``Campaign.requirements_on``) and solved with its mesh
+    refined until its own checks pass (``Mission.solve(mesh=settings)``): at a fixed design the blocks
+    share nothing, so this is the campaign's answer there on converged meshes.  Returns {'refined':
+    True, 'missions': {name: {'objective', 'status', 'intervals', 'converged', 'warnings'}}}, or
+    {'refined': False, 'reason'} for a campaign whose requirements couple its missions (one NLP)."""
+    from emodel.mission.mission import transplant
+
+    if not campaign.decomposes:
+        return {"refined": False, "reason": "a requirement couples its missions, so the design's answer is one NLP "
+                                            "of every mission, which is solved on the starting meshes only"}
+    out = {}
+    for name, ms in campaign.missions.items():
+        requirements = campaign.requirements_on(name)
+        if name in campaign.recipes:   # built again alone, the requirements on it restated there
+            alone = standalone(campaign, name)
+            for req, relation in requirements:
+                alone.constrain(req, transplant(relation, alone.model, relative_to=ms.model))
+            alone.fix_topology(NS=NS, NP=NP)
+            r = alone.solve(backend=backend, screen=False, mesh=settings)
+        elif not requirements:   # a Mission object (e.g. a mission under pack limits): refined from its block
+            ms.fix_topology(NS=NS, NP=NP)
+            try:
+                with campaign.own_objective(name):
+                    r = ms.solve(backend=backend, screen=False, mesh=settings)
+            finally:
+                ms.free_topology()   # back in the box, tied to the shared design
+        else:
+            raise CampaignError(f"mission {name!r} was added as a Mission object with requirements on it, so it "
+                                "cannot be built again alone with them; add it by name or file")
+        out[name] = {"objective": r.summary["objective"] if r.ok else None, "status": r.status,
+                     "intervals": sum(ph.nfe for ph in r.mission.phases),
+                     "converged": (r.mesh_history or {}).get("converged"), "warnings": r.warnings(),
+                     "ipopt_runs": r.ipopt_runs}
+    return {"refined": True, "missions": out}
+
+
 def integer_target(target, *, backend=None, limits=None, progress=False, enumerate_all=False,
                    keep_on_interrupt=False, jobs=1):
     """The integer optimum of a target (branch and bound and the integer polish, or enumeration),
@@ -199,7 +237,7 @@ def set_references(campaign, *, backend=None, limits=None, progress=False, jobs=
 
 
 def campaign_design(campaign, *, backend=None, limits=None, progress=False, enumerate_all=False,
-                    keep_on_interrupt=False, jobs=1):
+                    keep_on_interrupt=False, jobs=1, mesh=None, mesh_tol=None):
     """The integer design of a campaign: for a weighted objective without references, first each
     mission's own integer optimum (its reference r_i, ``set_references``); then the campaign's integer
     optimum and its solution there.  Returns a dict: 'json', 'report', 'bnb', 'result'
@@ -209,7 +247,14 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
     the references, the references found (nothing of the campaign searched); during the solve at the
     design found, that design without its trajectory (``json['interrupted_in']`` says which).
     ``jobs``: where the point solves run (a number, or an ``emodel.studies.cluster`` Cluster, which
-    takes the missions' own solves; a campaign's point solves run here)."""
+    takes the missions' own solves; a campaign's point solves run here).  ``mesh`` ('auto', the
+    default, or 'fixed'), ``mesh_tol``: the search is on the missions' starting meshes; with 'auto' each
+    mission is then solved again at the design found with its mesh refined (:func:`refine_missions`),
+    and the JSON (``mesh``) and the report give those answers beside the search's."""
+    from emodel.mission.refinement import MeshSettings
+
+    settings = MeshSettings.of(mesh if mesh is not None else next(iter(campaign.missions.values())).mesh,
+                               tol=mesh_tol)
     limits = limits or PackLimits()
     try:
         references, effort = set_references(campaign, backend=backend, limits=limits, progress=progress, jobs=jobs)
@@ -246,10 +291,27 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
         out["integer"] = {"NS": int(bnb.point["NS"]), "NP": int(bnb.point["NP"]),
                           "objective": info.as_dict(bnb.objective), "status": "interrupted" if stage == "the search"
                           else bnb.status}
+    out["mesh"] = {"mode": settings.mode, "tol": settings.tol, "refined": False, "reason": "mesh fixed"}
+    if result is not None and result.ok and settings.adaptive and not interrupted:
+        try:
+            out["mesh"] = {"mode": settings.mode, "tol": settings.tol,
+                           **refine_missions(campaign, bnb.point["NS"], bnb.point["NP"], settings, backend=backend)}
+        except KeyboardInterrupt:
+            if not keep_on_interrupt:
+                raise
+            interrupted, out["interrupted"], out["interrupted_in"] = True, True, "the refinement at the design found"
+            out["mesh"]["reason"] = "interrupted"
+        except CampaignError as exc:   # a mission added as a Mission object cannot be built alone
+            out["mesh"]["reason"] = str(exc)
+        if out["mesh"]["refined"]:
+            effort["refined_solves"] = len(out["mesh"]["missions"])
     # each mission's own checks (resimulation, chattering, Hamiltonian), as design reports them
     warnings = result.warnings() if result is not None else []
     if result is not None and out["integer"] is not None:
         out["integer"]["warnings"] = warnings
+    if out["mesh"]["refined"]:   # the search's answers (starting meshes) and the refined ones, each named
+        warnings = [f"(starting mesh, refined on the line 'mesh:' above) {w}" for w in warnings] + [
+            f"(mission {n}, refined mesh) {w}" for n, m in out["mesh"]["missions"].items() for w in m["warnings"]]
     report = campaign_design_report(out, result.report() if result is not None else None, warnings)
     return {"json": out, "report": report, "bnb": bnb, "result": result, "references": references}
 

@@ -343,20 +343,36 @@ def _pinned_twin(result, names):
     return ms, variables
 
 
-def _solve_at(ms, variables, point, warm, backend):
-    """Solve ``ms`` (pinned) at integer ``point`` on its mesh from ``warm``; from the steady starts if that
-    fails.  Returns (result, IPOPT runs)."""
-    for name, v in variables.items():
-        if name not in ("NS", "NP"):
-            v.fix(point[name])
-    ms.fix_topology(NS=point["NS"], NP=point["NP"])
-    ms.load_values(warm)
-    result = ms.solve(backend=backend, initialize=False, restarts=(), screen=False, options=NEAR_START, mesh="fixed")
-    runs = result.ipopt_runs
-    if not result.ok:
-        result = ms.solve(backend=backend, screen=False, mesh="fixed")
-        runs += result.ipopt_runs
-    return result, runs
+def _pin_at(variables, point, warm=None):
+    """A task's preparation (emodel.parallel.forked): the pinned mission at integer ``point``, started
+    from ``warm`` (Mission.values) if given."""
+    def prepare(ms):
+        for name, v in variables.items():
+            if name not in ("NS", "NP"):
+                v.fix(point[name])
+        ms.fix_topology(NS=point["NS"], NP=point["NP"])
+        if warm is not None:
+            ms.load_values(warm)
+    return prepare
+
+
+def _solve_each_at(ms, variables, points, warm, backend, jobs):
+    """Solve ``ms`` (pinned) at each integer point on its mesh from ``warm``, ``jobs`` side by side
+    (emodel.parallel.forked.solve_each: the same results as one after another); a point whose solve
+    fails is solved again from the steady starts.  Returns [(result, IPOPT runs)] in order."""
+    from emodel.parallel.forked import solve_each
+
+    near = {"backend": backend, "initialize": False, "restarts": (), "options": NEAR_START}
+    results = solve_each(ms, [(_pin_at(variables, p, warm), near) for p in points], jobs)
+    out = []
+    for point, result in zip(points, results):
+        runs = result.ipopt_runs
+        if not result.ok:
+            _pin_at(variables, point)(ms)
+            result = ms.solve(backend=backend, screen=False, mesh="fixed")
+            runs += result.ipopt_runs
+        out.append((result, runs))
+    return out
 
 
 def on_final_mesh(problem, point, search_objective, settings, *, backend=None, rounds=3) -> FinalMesh:
@@ -389,6 +405,7 @@ def on_final_mesh(problem, point, search_objective, settings, *, backend=None, r
             base = out.result.summary["objective"]
             warm = out.result.warm_start
             best = None
+            candidates = []
             for name in names:
                 for step in (-1, 1):
                     cand = dict(out.point)
@@ -397,14 +414,15 @@ def on_final_mesh(problem, point, search_objective, settings, *, backend=None, r
                     if not lo <= cand[name] <= hi or problem.screen(cand) is not None or problem._key(cand) in seen:
                         continue
                     seen.add(problem._key(cand))
-                    r, runs = _solve_at(twin, variables, cand, warm, backend)
-                    out.ipopt_runs += runs
-                    out.solves += 1
-                    value = r.summary["objective"] if r is not None and r.ok else None
-                    out.neighbours.append({"point": cand, "objective": value,
-                                           "status": r.status if r is not None else "screened"})
-                    if value is not None and better(value, base) and (best is None or better(value, best[1])):
-                        best = (cand, value, r)
+                    candidates.append(cand)
+            for cand, (r, runs) in zip(candidates, _solve_each_at(twin, variables, candidates, warm, backend,
+                                                                   problem.jobs)):
+                out.ipopt_runs += runs
+                out.solves += 1
+                value = r.summary["objective"] if r.ok else None
+                out.neighbours.append({"point": cand, "objective": value, "status": r.status})
+                if value is not None and better(value, base) and (best is None or better(value, best[1])):
+                    best = (cand, value, r)
             out.result.restore()
             twin.fix_topology(NS=out.point["NS"], NP=out.point["NP"])
             if best is None or len(out.moved) == rounds:
@@ -418,6 +436,40 @@ def on_final_mesh(problem, point, search_objective, settings, *, backend=None, r
     except KeyboardInterrupt:
         out.interrupted = True
     return out
+
+
+def refine_choice(mission, aircraft, point, objective, *, box=None, nfe=None, scheme=None, ncp=None, backend=None,
+                  esc_model=None, jobs=None, mesh=None, mesh_tol=None) -> dict | None:
+    """A study's choice on the starting mesh (``point``, e.g. a sweep's best grid point, scored
+    ``objective`` there) refined and compared with its integer neighbours inside ``box`` ({'NS': (lo,
+    hi), 'NP': (lo, hi)}, default the aircraft's design box) on its final mesh, as ``design`` does with
+    branch and bound's optimum (:func:`on_final_mesh`; it moves to a better neighbour).  Returns
+    {'json': FinalMesh.as_dict plus 'NS', 'NP', 'objective' (on the final mesh), 'result': the
+    Result} or None with ``mesh`` 'fixed' (the starting mesh only)."""
+    from emodel.mission.library import build_mission
+    from emodel.mission.refinement import MeshSettings
+    from emodel.parallel.forked import resolve_jobs
+    from emodel.params import load_aircraft
+
+    ac = aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)
+    ms = build_mission(mission, ac, esc_model=esc_model, nfe=nfe, scheme=scheme, ncp=ncp)
+    settings = MeshSettings.of(ms.mesh if mesh is None else mesh, tol=mesh_tol)
+    if not settings.adaptive:
+        return None
+    problem = DesignProblem(ms, backend, jobs=resolve_jobs(jobs))
+    if box is not None:
+        problem.box = {**problem.box, **{k: (int(lo), int(hi)) for k, (lo, hi) in box.items()}}
+    final = on_final_mesh(problem, {k: int(v) for k, v in point.items()}, float(objective), settings, backend=backend)
+    if final.result is None or not final.result.ok:
+        return {"json": {"status": final.result.status if final.result is not None else "interrupted",
+                         "NS": int(point["NS"]), "NP": int(point["NP"]), "objective": None},
+                "result": final.result}
+    out = final.as_dict(problem.variables)
+    out.update(status="optimal", NS=int(final.point["NS"]), NP=int(final.point["NP"]),
+               search_intervals=sum(p.nfe for p in ms.phases), warnings=final.result.warnings(),
+               objective=float(final.result.summary["objective"]),
+               effort={"ipopt_runs": final.ipopt_runs, "solves": final.solves})
+    return {"json": out, "result": final.result}
 
 
 def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend=None, esc_model=None,

@@ -248,11 +248,18 @@ class CellFront:
 
 
 def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=None, esc_model=None,
-                 backend=None, limits=None, prune=True, progress=False, rtol=PARETO_RTOL, jobs=1):
+                 backend=None, limits=None, prune=True, progress=False, rtol=PARETO_RTOL, jobs=1, mesh=None,
+                 mesh_tol=None):
     """The front of ``missions`` = (A, B), ready names or mission files, over integer designs of
     ``aircraft`` (and over ``cells``, catalogue names, if given).  Returns a dict with 'json', 'report'
     and 'fronts' ({cell name: CellFront}).  ``jobs``: where the missions' own point solves run (a
-    number, or an ``emodel.studies.cluster`` Cluster; the same results)."""
+    number, or an ``emodel.studies.cluster`` Cluster; the same results).
+
+    The front is searched on the starting mesh (one mesh for every design); with ``mesh`` 'auto' (the
+    default) each design on it is then solved again by each mission with its mesh refined
+    (:func:`refine_front`), and the JSON and the report give those values beside the search's and say
+    whether a design is dominated on them."""
+    from emodel.mission.refinement import MeshSettings, default_mode
     from emodel.params import load_cell
 
     if len(missions) != 2 or missions[0] == missions[1]:
@@ -321,13 +328,59 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
             own = _own_optima(fronts, merged, list(some.missions), senses, backend, progress)
         except KeyboardInterrupt:   # the front is complete; only the missions' own optima are missing
             interrupted = ["each mission's own optimum"]
+    settings = MeshSettings.of(mesh if mesh is not None else default_mode(), tol=mesh_tol)
+    refined = None
+    if not interrupted and settings.adaptive and merged:
+        try:
+            refined = refine_front(fronts, merged, list(some.missions), senses, settings, backend)
+        except KeyboardInterrupt:   # the front is complete; its refined values are missing
+            interrupted = ["the front's refinement"]
     out = _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraft, some, own)
+    out["mesh"] = {"mode": settings.mode, "tol": settings.tol, "search_intervals": {
+        n: sum(p.nfe for p in some.campaign.missions[k].phases) for n, k in zip(names, some.missions)},
+        "front_refined": refined is not None}
+    if refined is not None:
+        for point, entry in zip(out["front"], refined):
+            point["refined"] = {n: {**entry[k], "objective": infos[i].as_dict(entry[k].pop("value"))}
+                                for i, (n, k) in enumerate(zip(names, some.missions))}
+            point["dominated_when_refined"] = entry["dominated"]
+        out["effort"]["refined_solves"] = len(refined) * len(some.missions)
     out["pruning"] = {"enabled": prune, "heuristic": True, "rule": PRUNING,
                       "pruned": [name for name, s in status.items() if s == "pruned"]}
     out["interrupted"] = interrupted
     if interrupted:
         out["interrupted_in"] = "the ideal points" if estimating else "the fronts"
     return {"json": out, "report": pareto_report(out, MAX_LEVELS), "fronts": fronts}
+
+
+def refine_front(fronts, merged, keys, senses, settings, backend):
+    """Each front design solved again by each mission (``keys``) with its mesh refined until its own
+    checks pass (``Mission.solve(mesh=settings)``), from the steady-state starts as its search score:
+    per design {key: {'value', 'intervals', 'converged', 'warnings'}, 'dominated'}, 'dominated' True
+    when another front design is better in both refined values (None when a value is missing)."""
+    from emodel.studies.campaign_design import refine_missions
+
+    out = []
+    for p in merged:
+        entry = {}
+        for key in keys:
+            target = fronts[p["cell"]].scorers[key].ms   # the mission alone, or in a campaign of its pack limits
+            if isinstance(target, Campaign):
+                r = next(iter(refine_missions(target, p["NS"], p["NP"], settings, backend=backend)["missions"].values()))
+                entry[key] = {"value": r["objective"], **{k: r[k] for k in ("status", "intervals", "converged",
+                                                                             "warnings")}}
+                continue
+            target.fix_topology(NS=p["NS"], NP=p["NP"])
+            r = target.solve(backend=backend, screen=False, mesh=settings)
+            entry[key] = {"value": r.summary["objective"] if r.ok else None, "status": r.status,
+                          "intervals": sum(ph.nfe for ph in r.mission.phases),
+                          "converged": (r.mesh_history or {}).get("converged"), "warnings": r.warnings()}
+        out.append(entry)
+    values = [[e[k]["value"] for k in keys] for e in out]
+    for k, (entry, v) in enumerate(zip(out, values)):
+        entry["dominated"] = None if None in v else any(
+            None not in w and dominates(w, v, senses) for j, w in enumerate(values) if j != k)
+    return out
 
 
 def _own_optima(fronts, merged, keys, senses, backend, progress):

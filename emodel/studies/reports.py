@@ -52,14 +52,7 @@ def design_report(j, warnings=()):
     m = j.get("mesh") or {}
     final = m.get("final")
     if final is not None:
-        neighbours = ", ".join(f"{n['NS']} x {n['NP']}: " + (f"{n['objective']:.6g}" if n["objective"] is not None
-                                                             else n["status"]) for n in final["neighbours"])
-        moved = "".join(f"; moved from {p['NS']} x {p['NP']}" for p in final["moved_from"])
-        lines.append(f"mesh: branch and bound searched on the starting mesh ({m['search_intervals']} intervals, where the "
-                     f"integer optimum scored {final['search_objective']:.6g}); the integer optimum was refined to "
-                     f"{final['intervals']} intervals ({'converged' if final['converged'] else 'NOT converged'}, "
-                     f"checks in its report) and compared there with its neighbours: {neighbours or 'none in the box'}"
-                     f"{moved}; the relaxed optimum is on that mesh too")
+        lines.append(final_mesh_text(final, m["search_intervals"]) + "; the relaxed optimum is on that mesh too")
     elif m.get("mode") == "fixed":
         lines.append(f"mesh: fixed ({m['search_intervals']} intervals, --mesh fixed): not refined, its checks say "
                      "whether it resolves the answer")
@@ -70,6 +63,38 @@ def design_report(j, warnings=()):
                  + (f"; point solves {e['jobs']} side by side" if e["jobs"] > 1 else ""))
     lines += [f"warning (integer optimum): {w}" for w in warnings]
     return "\n".join(lines)
+
+
+def _front_mesh_text(j) -> str:
+    """The Pareto report's line on the front's designs solved again on refined meshes."""
+    m = j["mesh"]
+    searched = ", ".join(f"{n} {k}" for n, k in m["search_intervals"].items())
+    intervals = ", ".join(f"{n} {min(p['refined'][n]['intervals'] for p in j['front'])}"
+                          + (f"-{max(p['refined'][n]['intervals'] for p in j['front'])}"
+                             if len({p['refined'][n]['intervals'] for p in j['front']}) > 1 else "")
+                          for n in m["search_intervals"])
+    unconverged = sum(1 for p in j["front"] for r in p["refined"].values() if not r["converged"])
+    warned = sum(1 for p in j["front"] for r in p["refined"].values() if r["warnings"])
+    dominated = [f"{p['cell']} {p['NS']} x {p['NP']}" for p in j["front"] if p.get("dominated_when_refined")]
+    return (f"mesh: the front searched on the starting mesh (intervals: {searched}); each of its designs solved again "
+            f"by each mission with its mesh refined ({intervals} intervals; "
+            + ("every one converged" if not unconverged else f"{unconverged} NOT converged")
+            + (f", {warned} with warnings from their checks" if warned else ", their checks pass") + "): "
+            + (f"dominated on the refined values: {', '.join(dominated)}" if dominated else
+               "no front design is dominated on the refined values"))
+
+
+def final_mesh_text(final, search_intervals, *, searched="branch and bound searched", what="the integer optimum",
+                    box="the box", checks="checks in its report") -> str:
+    """The report's line on a search's choice refined and compared with its neighbours on its final mesh
+    (``final``: :meth:`emodel.studies.design.FinalMesh.as_dict`)."""
+    neighbours = ", ".join(f"{n['NS']} x {n['NP']}: " + (f"{n['objective']:.6g}" if n["objective"] is not None
+                                                         else n["status"]) for n in final["neighbours"])
+    moved = "".join(f"; moved from {p['NS']} x {p['NP']}" for p in final["moved_from"])
+    return (f"mesh: {searched} on the starting mesh ({search_intervals} intervals, where {what} scored "
+            f"{final['search_objective']:.6g}); {what} was refined to {final['intervals']} intervals "
+            f"({'converged' if final['converged'] else 'NOT converged'}, {checks}) and compared there "
+            f"with its neighbours: {neighbours or 'none in ' + box}{moved}")
 
 
 def campaign_design_report(j, solution=None, warnings=()):
@@ -96,9 +121,20 @@ def campaign_design_report(j, solution=None, warnings=()):
         report = f"campaign {name}: no integer design found before the interruption"
     if j["interrupted"]:
         report = f"{INTERRUPTED}\n{report}" if stage in (None, "the search") else f"INTERRUPTED (Ctrl-C)\n{report}"
+    m = j.get("mesh") or {}
+    if m.get("refined"):
+        report += (f"\nmesh: the design searched on the missions' starting meshes; at {i['NS']} x {i['NP']} each mission "
+                   "solved again alone, with the requirements on it, its mesh refined: " + ", ".join(
+                       f"{n} " + (f"{r['objective']:.6g}" if r["objective"] is not None else r["status"])
+                       + f" ({r['intervals']} intervals, {'converged' if r['converged'] else 'NOT converged'}, "
+                       + (f"{len(r['warnings'])} warning(s) below)" if r["warnings"] else "its checks pass)")
+                       for n, r in m["missions"].items()))
+    elif m.get("mode") == "auto" and i is not None and m.get("reason") != "interrupted":
+        report += f"\nmesh: the design's answer is on the missions' starting meshes, not refined: {m['reason']}"
     e = j["effort"]
     report += (f"\neffort: {e['ipopt_runs']} IPOPT runs in {e['solves']} solves "
-               f"({e['branch_and_bound_solves']} in branch and bound)")
+               f"({e['branch_and_bound_solves']} in branch and bound"
+               + (f"; {e['refined_solves']} refined solves at the design" if e.get("refined_solves") else "") + ")")
     report += "".join(f"\nwarning (integer design) {w}" for w in warnings)
     if j["references"]:
         report += "\nreferences (each mission's own integer optimum): " + ", ".join(
@@ -229,13 +265,25 @@ def pareto_report(j, max_levels):
              f"({b['name']}) over integer designs", "",
              f"| cell | NS x NP | {a['name']} [{a['objective']['units']}] | {b['name']} [{b['objective']['units']}] | end |",
              "|---|---|---|---|---|"]
+    refined = (j.get("mesh") or {}).get("front_refined")
+    if refined:   # the refined values beside the search's
+        lines[2] = lines[2][:-len(" end |")] + f" {a['name']} refined | {b['name']} refined | end |"
+        lines[3] = "|---|---|---|---|---|---|---|"
     if j.get("interrupted"):
         lines[2:2] = [_pareto_interrupted(j), ""]
+
+    def refined_text(p, name):
+        v = p["refined"][name]["objective"]["value"]
+        return p["refined"][name]["status"] if v is None else f"{v:.6g}"
+
     for p in j["front"]:
         end = [n for n, e in j["ends"].items() if e is p]
+        columns = (f" {refined_text(p, a['name'])} | {refined_text(p, b['name'])} |" if refined else "")
         lines.append(f"| {p['cell']} | {p['NS']} x {p['NP']} | {p['objectives'][a['name']]['value']:.6g} | "
-                     f"{p['objectives'][b['name']]['value']:.6g} | {', '.join(_end_label(j, n) for n in end)} |")
+                     f"{p['objectives'][b['name']]['value']:.6g} |{columns} {', '.join(_end_label(j, n) for n in end)} |")
     lines.append("")
+    if refined:
+        lines.append(_front_mesh_text(j))
     if j.get("interrupted") and j["front"]:
         lines.append(f"{len(j['front'])} non-dominated design(s) found before the interruption; the ends are the "
                      "best found so far")
@@ -271,5 +319,7 @@ def pareto_report(j, max_levels):
         elif c.get("why_empty"):
             lines.append(f"cell {c['cell']}: no design both missions fly: {c['why_empty']}")
     e = j["effort"]
-    lines.append(f"effort: {e['nlp_solves']} NLP solves, {e['ipopt_runs']} IPOPT runs")
+    lines.append(f"effort: {e['nlp_solves']} NLP solves, {e['ipopt_runs']} IPOPT runs"
+                 + (f" in the search; {e['refined_solves']} refined solves of the front's designs"
+                    if e.get("refined_solves") else ""))
     return "\n".join(lines)

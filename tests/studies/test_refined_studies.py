@@ -1,0 +1,113 @@
+"""The studies over designs on a converged mesh (issue 19): a sweep's best point and a Pareto front's
+designs refined after the search on the starting mesh.
+
+Expected values: each refined value against the same design solved by ``Mission.solve(mesh="auto")``
+(an independent path: no study logic, no neighbour comparison); dominance on the refined values by
+its definition (emodel.studies.pareto.dominates, tested on closed forms in test_campaign)."""
+import dataclasses
+import json
+
+import pytest
+
+import emodel
+from emodel.cli import main
+from emodel.mission.library import build_mission
+from emodel.studies.pareto import dominates, pareto_front
+
+AC = emodel.load_aircraft("bwb6")
+
+
+def boxed(ac, NS, NP):
+    return dataclasses.replace(ac, design=dataclasses.replace(ac.design, NS_min=NS[0], NS_max=NS[1],
+                                                               NP_min=NP[0], NP_max=NP[1]))
+
+
+def test_a_sweeps_best_point_is_refined_and_compared_with_its_grid_neighbours(capsys):
+    """max_range with the power ESC over 9..10 x 6..7 at 20 intervals: the best grid point is refined,
+    scored as Mission.solve refines it there, and compared with each neighbour inside the grid."""
+    code = main(["sweep", "--mission", "max_range", "--esc-model", "power", "--nfe", "20", "--ns", "9:10",
+                 "--np", "6:7", "--jobs", "1", "--no-progress", "--mesh", "auto", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    r = out["refined"]
+    assert r["status"] == "optimal" and r["converged"] and r["warnings"] == [] and r["search_intervals"] == 20
+    alone = build_mission("max_range", AC, NS=r["NS"], NP=r["NP"], esc_model="power", nfe=20).solve(mesh="auto")
+    assert r["objective"] == pytest.approx(alone.summary["objective"], rel=1e-9)
+    assert r["intervals"] == sum(p.nfe for p in alone.mission.phases)
+    grid = {(a, b) for a in (9, 10) for b in (6, 7)}
+    expected = {(r["NS"] + d, r["NP"]) for d in (-1, 1)} | {(r["NS"], r["NP"] + d) for d in (-1, 1)}
+    assert {(n["NS"], n["NP"]) for n in r["neighbours"]} == expected & grid
+    assert all(n["objective"] <= r["objective"] for n in r["neighbours"])   # a maximum among its neighbours
+    best = max((p for p in out["points"] if p["status"] == "optimal"), key=lambda p: p["objective"])
+    assert r["search_objective"] == pytest.approx(best["objective"], rel=1e-12)
+
+
+def test_sweep_with_a_fixed_mesh_says_its_best_point_is_not_refined(capsys):
+    code = main(["sweep", "--mission", "max_range", "--esc-model", "power", "--nfe", "10", "--ns", "10",
+                 "--np", "6", "--jobs", "1", "--no-progress", "--mesh", "fixed"])
+    text = capsys.readouterr().out
+    assert code == 0 and "the best point not refined (mesh fixed)" in text and "final mesh" not in text
+
+
+@pytest.mark.slow   # about a minute: the search and two refined solves per design
+def test_a_pareto_fronts_designs_are_scored_again_on_refined_meshes():
+    """30Q cells, box 10..12 x 14..16 within 160 cells (range wants NP, the climb NS: the front runs
+    along the cell limit, test_campaign): each front design's refined values are Mission.solve's
+    refined answers there, and the dominance flags are dominance on those values."""
+    from emodel.studies.pack_limits import PackLimits
+
+    ac = boxed(AC.with_cell("INR18650-30Q"), (10, 12), (14, 16))
+    out = pareto_front(ac, ["max_range", "climb"], nfe=20, limits=PackLimits(max_cells=160), mesh="auto")["json"]
+    assert out["mesh"]["front_refined"] and out["effort"]["refined_solves"] == 2 * len(out["front"])
+    assert len(out["front"]) >= 2   # a trade-off: the dominance flags compare designs
+    values = []
+    for p in out["front"]:
+        pair = []
+        for name in ("max_range", "climb"):
+            alone = build_mission(name, ac, NS=p["NS"], NP=p["NP"], nfe=20).solve(mesh="auto")
+            assert p["refined"][name]["objective"]["value"] == pytest.approx(alone.summary["objective"], rel=1e-9)
+            assert p["refined"][name]["intervals"] == sum(ph.nfe for ph in alone.mission.phases)
+            pair.append(alone.summary["objective"])
+        values.append(pair)
+    for k, p in enumerate(out["front"]):
+        assert p["dominated_when_refined"] == any(dominates(w, values[k], ("max", "min"))
+                                                  for j, w in enumerate(values) if j != k)
+
+
+def test_a_campaigns_missions_are_refined_at_its_design_with_the_requirements_on_them():
+    """At a fixed design a campaign decomposes into its missions' own solves, so its refined answer is
+    each mission refined alone with the requirements on its quantities.  Source: the cruise built and
+    constrained by hand (Mission.constrain, no campaign code) and refined: the same objective; the
+    requirement binds (the cruise flies 654 s without it at 12 x 16), so it was carried."""
+    from emodel.mission.refinement import MeshSettings
+    from emodel.studies.campaign_design import refine_missions
+
+    limit = 500.0   # s, the cruise's flight time
+    campaign = emodel.Campaign(AC, name="two")
+    cruise = campaign.add("max_range", nfe=20)
+    campaign.add("climb", nfe=20)
+    campaign.constrain("short", cruise.last.tf <= limit)
+    campaign.optimize("max_range")
+    out = refine_missions(campaign, 12, 16, MeshSettings.of("auto"))
+    assert out["refined"] and set(out["missions"]) == {"max_range", "climb"}
+    assert all(m["converged"] and m["status"] == "optimal" for m in out["missions"].values())
+    by_hand = build_mission("max_range", AC, NS=12, NP=16, nfe=20)
+    by_hand.constrain("short", by_hand.last.tf <= limit)
+    constrained = by_hand.solve(mesh="auto")
+    assert constrained.summary["t_f"] == pytest.approx(limit, rel=1e-6)   # it binds
+    assert out["missions"]["max_range"]["objective"] == pytest.approx(constrained.summary["objective"], rel=1e-9)
+    alone = build_mission("climb", AC, NS=12, NP=16, nfe=20).solve(mesh="auto")
+    assert out["missions"]["climb"]["objective"] == pytest.approx(alone.summary["objective"], rel=1e-9)
+
+
+def test_a_campaign_whose_requirement_couples_its_missions_says_it_is_not_refined():
+    campaign = emodel.Campaign(AC, name="coupled")
+    cruise = campaign.add("max_range", nfe=10)
+    climb = campaign.add("climb", nfe=10)
+    campaign.constrain("both", climb.last.tf <= cruise.last.tf)   # two missions' quantities: one NLP
+    campaign.optimize("max_range")
+    from emodel.mission.refinement import MeshSettings
+    from emodel.studies.campaign_design import refine_missions
+
+    out = refine_missions(campaign, 12, 16, MeshSettings.of("auto"))
+    assert out["refined"] is False and "couples its missions" in out["reason"]
