@@ -50,9 +50,20 @@ def _cases():
     cases["sweep_max_range"] = ["sweep", "--mission", "max_range", "--ns", "10:11", "--np", "6:7", "--nfe", NFE,
                                 *QUIET]
     cases["describe_climb_cruise_descent"] = ["describe", "--mission", "climb_cruise_descent", "--nfe", "4", "--json"]
+    # the other ESC model (--esc-model power), which travels in the aircraft: recorded before it did (when it
+    # was a keyword threaded through the missions, studies and components), so that its route is checked too
+    cases["solve_max_range_power"] = [*cases["solve_max_range"], "--esc-model", "power"]
+    cases["design_max_range_power"] = [*cases["design_max_range"], "--esc-model", "power"]
+    cases["design_cells_max_range_power"] = [*cases["design_cells_max_range"], "--esc-model", "power"]
+    cases["campaign_range_with_climb_and_reserve_power"] = [*cases["campaign_range_with_climb_and_reserve"],
+                                                            "--esc-model", "power"]
+    cases["sweep_max_range_power"] = [*cases["sweep_max_range"], "--esc-model", "power"]
+    cases["describe_max_range_power"] = ["describe", "--mission", "max_range", "--nfe", "4", "--esc-model", "power",
+                                         "--json"]
     # the reports a user reads, for the commands whose text is written apart from their JSON
     for name in ("solve_loiter", "design_max_range", "design_cells_climb", "pareto_max_range_climb",
-                 "campaign_range_and_climb_weighted", "campaign_cells_range_and_climb_weighted"):
+                 "campaign_range_and_climb_weighted", "campaign_cells_range_and_climb_weighted",
+                 "design_max_range_power"):
         cases[f"{name}_report"] = [arg for arg in cases[name] if arg != "--json"]
     cases["describe_climb_cruise_descent_report"] = ["describe", "--mission", "climb_cruise_descent", "--nfe", "4",
                                                      "--format", "markdown"]

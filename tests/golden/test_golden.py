@@ -18,7 +18,11 @@ from tests.golden.make_golden import CASES, answer, path
 # default suite runs pareto and campaign through tests/studies/test_campaign.py)
 DEFAULT = {"solve_climb_cruise_descent", "design_max_range", "design_cells_max_range",
            "campaign_range_with_climb_and_reserve", "sweep_max_range",
-           "describe_climb_cruise_descent", "design_max_range_report", "solve_climb_refined"}
+           "describe_climb_cruise_descent", "design_max_range_report", "solve_climb_refined",
+           # the other ESC model, each command once (a few seconds each)
+           "solve_max_range_power", "design_max_range_power", "design_cells_max_range_power",
+           "campaign_range_with_climb_and_reserve_power", "sweep_max_range_power", "describe_max_range_power",
+           "design_max_range_power_report"}
 
 
 @pytest.mark.parametrize("name", [name if name in DEFAULT else pytest.param(name, marks=pytest.mark.slow)
