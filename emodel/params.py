@@ -18,8 +18,9 @@ bundled catalogue (``emodel/data/cells.toml``): ``[cell] catalogue = "NAME"``
 in an aircraft file, :func:`load_cell`, :meth:`Aircraft.with_cell`.
 
     >>> ac = load_aircraft("bwb6")
+    >>> ac_power = ac.with_esc_model("power")
     >>> from dataclasses import replace
-    >>> ac_power = replace(ac, esc=replace(ac.esc, model="power"))
+    >>> heavier = replace(ac, airframe=replace(ac.airframe, mass=25.0))
     >>> task = ac.mission_table("max_range", MaxRangeTable)
     >>> ac_p42a = ac.with_cell("INR21700-P42A")
 """
@@ -1046,6 +1047,24 @@ class Aircraft:
         if self.thermal_enabled:   # beyond the paper too
             text += ", plus the cells' temperature and its limit (docs/MODEL.md s.12)"
         return text
+
+    @property
+    def esc_model(self) -> str:
+        """How the ESCs are modelled (MODEL.md s.4): "current" (the paper's) or "power" (an ideal
+        converter); the aircraft file's ``[esc] model`` unless :meth:`with_esc_model` changed it."""
+        return self.esc.model
+
+    def with_esc_model(self, model: str | None) -> "Aircraft":
+        """This aircraft with its ESCs modelled as ``model`` (one of ``ESC.MODELS``; None: as they
+        are); every mission, steady state and study built for it uses that model."""
+        if model is None:
+            return self
+        if model not in ESC.MODELS:
+            raise ParameterError(f"unknown ESC model {model!r}; the ESC models are {', '.join(ESC.MODELS)}",
+                                 key="esc.model")
+        if model == self.esc.model:
+            return self
+        return dataclasses.replace(self, esc=dataclasses.replace(self.esc, model=model))
 
     def with_thermal(self, enabled: bool = True) -> "Aircraft":
         """This aircraft with its cells' temperature modelled (docs/MODEL.md s.12) or not; it needs a

@@ -49,6 +49,30 @@ def test_replace_revalidates(ac):
         replace(ac.esc, model="voltage")
 
 
+def test_the_aircraft_carries_its_esc_model(ac, tmp_path):
+    # the default is the aircraft file's [esc] model: bwb6 says "current"; a file that says "power" says so
+    assert ac.esc_model == ac.esc.model == "current"
+    text = (resources.files("emodel") / "data" / "bwb6.toml").read_text()
+    assert text.count('model = "current"') == 1
+    (tmp_path / "ideal.toml").write_text(text.replace('model = "current"', 'model = "power"'))
+    assert load_aircraft(tmp_path / "ideal.toml").esc_model == "power"
+    power = ac.with_esc_model("power")
+    assert power.esc_model == power.esc.model == "power" and ac.esc_model == "current"   # a copy
+    assert power == replace(ac, esc=replace(ac.esc, model="power"))   # nothing else changed
+    assert power.with_esc_model("current") == ac
+    assert ac.with_esc_model(None) is ac and ac.with_esc_model("current") is ac
+    # the settings travel together: another cell or the cells' temperature keeps the ESC model
+    assert power.with_cell("INR21700-P42A").esc_model == "power"
+    assert power.with_thermal().esc_model == "power" and power.without_rate_limits().esc_model == "power"
+
+
+@pytest.mark.parametrize("name", ["ideal", "Power", "", 3])
+def test_an_unknown_esc_model_is_one_line_naming_the_known_ones(ac, name):
+    with pytest.raises(ParameterError) as info:
+        ac.with_esc_model(name)
+    assert str(info.value) == f"esc.model: unknown ESC model {name!r}; the ESC models are current, power"
+
+
 def test_cell_coefficients_by_cramers_rule(ac):
     # independent computation: Cramer's rule on the 3x3 system of MODEL.md s.2
     c = ac.cell
