@@ -23,13 +23,6 @@ _SPEED_GRID = 48           # coarse grid over [V_min, V_max] before the golden-s
 _ZOOM_POINTS = 9          # speeds per zoom step of the cruise optimum (the bracket shrinks 4x a step)
 
 
-def _esc_model(aircraft: Aircraft, esc_model):
-    model = esc_model or aircraft.esc.model
-    if model not in aircraft.esc.MODELS:
-        raise ValueError(f"esc_model must be one of {aircraft.esc.MODELS}, got {model!r}")
-    return model
-
-
 def _level_trim(aircraft: Aircraft, mass, rho, V):
     """Angle of attack and thrust of level unaccelerated flight (MODEL.md s.1, gamma = 0):
     T cos(alpha + phi) = D,  T sin(alpha + phi) + L = W.  Eliminating T gives
@@ -96,12 +89,12 @@ def _advance_ratio(fan, c):
     return np.where(has_root, J, np.nan)
 
 
-def static_chain(aircraft: Aircraft, NS, NP, h, V, Q_B, esc_model):
+def static_chain(aircraft: Aircraft, NS, NP, h, V, Q_B):
     """The static chain of MODEL.md s.9 on broadcast arrays; a dict of arrays.
 
     trim -> fan speed from thrust -> fan torque -> motor current (torque
     balance, Eq. 16) -> motor voltage (Eq. 15) -> cell current and voltage
-    (ESC model, Eq. 12-14) -> duty cycle.
+    (the aircraft's ESC model, Eq. 12-14) -> duty cycle.
     """
     ac = aircraft
     fan, motor, cell = ac.ducted_fan, ac.motor, ac.cell
@@ -118,7 +111,7 @@ def static_chain(aircraft: Aircraft, NS, NP, h, V, Q_B, esc_model):
     omega = 2 * math.pi * n
     I_M = (Q_P + motor.damping * omega) / motor.KT                             # Eq. 16, Q_M = Q_P
     U_M = motor.KV * omega + motor.R * I_M                                     # Eq. 15
-    if _esc_model(ac, esc_model) == "current":
+    if ac.esc_model == "current":
         I_B = motor.n_units * I_M / NP                                         # I_BP = n I_M
         no_power = np.zeros_like(I_B, dtype=bool)
     else:
@@ -182,12 +175,12 @@ def _violations(aircraft, s, index=()):
     return [message(index) for mask, message in limit_checks(aircraft, s) if mask[index]]
 
 
-def steady_point(aircraft: Aircraft, *, NS, NP, h, V, Q_B=0.0, esc_model=None) -> dict:
+def steady_point(aircraft: Aircraft, *, NS, NP, h, V, Q_B=0.0) -> dict:
     """:func:`steady_state` as a plain dict (no pandas: what a solve's initial guess needs)."""
-    s = static_chain(aircraft, NS, NP, h, V, Q_B, esc_model)
+    s = static_chain(aircraft, NS, NP, h, V, Q_B)
     violations = _violations(aircraft, s)
     out = {k: float(v) for k, v in s.items() if not k.startswith("_")}
-    out.update(esc_model=_esc_model(aircraft, esc_model), feasible=not violations, violations="; ".join(violations))
+    out.update(esc_model=aircraft.esc_model, feasible=not violations, violations="; ".join(violations))
     return out
 
 
@@ -200,11 +193,13 @@ def steady_state(aircraft: Aircraft, *, NS, NP, h, V, Q_B=0.0, esc_model=None):
     U_M, Q_M), the cell and pack (I_B, U_B, I_BP, U_BP, soc), the duty cycle
     nu, the powers (power_battery = U_BP I_BP, power_motor, power_shaft,
     power_air), ``feasible`` and ``violations`` (the limits of MODEL.md s.6
-    that the point breaks, as sentences; empty when feasible).
+    that the point breaks, as sentences; empty when feasible).  ``esc_model``:
+    "current" or "power" (None: the aircraft's, ``aircraft.esc_model``).
     """
     import pandas as pd
 
-    return pd.Series(steady_point(aircraft, NS=NS, NP=NP, h=h, V=V, Q_B=Q_B, esc_model=esc_model), dtype=object)
+    return pd.Series(steady_point(aircraft.with_esc_model(esc_model), NS=NS, NP=NP, h=h, V=V, Q_B=Q_B),
+                     dtype=object)
 
 
 def _ideal_current(aircraft: Aircraft, NS, NP, h, V, Q_B):
@@ -239,15 +234,15 @@ def cruise_optimum(aircraft: Aircraft, *, NS, NP, h, Q_B, capacity, esc_model=No
     Returns a pandas Series: V, CL, alpha, range (m), endurance (s), I_B
     (time-mean, A), CL_ideal = sqrt(CD0/k), V_ideal (level speed at CL_ideal),
     feasible and violations (of the least-violating speed when no speed is
-    feasible).
+    feasible).  ``esc_model``: as :func:`steady_state`'s.
     """
     import pandas as pd
 
-    return pd.Series(cruise_point(aircraft, NS=NS, NP=NP, h=h, Q_B=Q_B, capacity=capacity, esc_model=esc_model,
-                                  ideal=ideal, refine=refine), dtype=object)
+    return pd.Series(cruise_point(aircraft.with_esc_model(esc_model), NS=NS, NP=NP, h=h, Q_B=Q_B,
+                                  capacity=capacity, ideal=ideal, refine=refine), dtype=object)
 
 
-def cruise_point(aircraft: Aircraft, *, NS, NP, h, Q_B, capacity, esc_model=None, ideal=False, refine=True) -> dict:
+def cruise_point(aircraft: Aircraft, *, NS, NP, h, Q_B, capacity, ideal=False, refine=True) -> dict:
     """:func:`cruise_optimum` as a plain dict (no pandas)."""
     af = aircraft.airframe
     nodes, weights = np.polynomial.legendre.leggauss(_QUADRATURE_NODES)
@@ -260,7 +255,7 @@ def cruise_point(aircraft: Aircraft, *, NS, NP, h, Q_B, capacity, esc_model=None
             I_B, CL, ok = _ideal_current(aircraft, NS, NP, h, V, Q)
             s = None
         else:
-            s = static_chain(aircraft, NS, NP, h, V, Q, esc_model)
+            s = static_chain(aircraft, NS, NP, h, V, Q)
             I_B, CL, ok = s["I_B"], s["CL"], _feasible(aircraft, s)
         hours = np.sum(dQ / I_B, axis=-1)
         feasible = np.all(ok, axis=-1) & np.isfinite(hours)
@@ -304,7 +299,7 @@ def cruise_point(aircraft: Aircraft, *, NS, NP, h, Q_B, capacity, esc_model=None
                   range=float(values[pick]), endurance=float(3600.0 * hours[pick]),
                   I_B=float(capacity / hours[pick]), feasible=True, violations="")
     if not ideal:  # the trim angle includes the thrust's lift share
-        result["alpha"] = float(static_chain(aircraft, NS, NP, h, V, Q_B, esc_model)["alpha"])
+        result["alpha"] = float(static_chain(aircraft, NS, NP, h, V, Q_B)["alpha"])
     return result
 
 
@@ -329,16 +324,17 @@ def design_topology(aircraft: Aircraft, mission: str = "max_range", *, margin: f
 
     NS, NP are continuous; NS_int, NP_int are rounded up and, like the
     continuous ones, clamped into the design box.  ``steady_*`` entries are the
-    steady state of the rounded design at the final speed.
+    steady state of the rounded design at the final speed.  ``esc_model``: as
+    :func:`steady_state`'s.
     """
     import pandas as pd
 
-    return pd.Series(design_point(aircraft, mission, margin=margin, esc_model=esc_model,
+    return pd.Series(design_point(aircraft.with_esc_model(esc_model), mission, margin=margin,
                                   max_iterations=max_iterations, tolerance=tolerance), dtype=object)
 
 
 def design_point(aircraft: Aircraft, mission: str = "max_range", *, margin: float = 0.1,
-                 esc_model=None, max_iterations: int = 50, tolerance: float = 1e-8) -> dict:
+                 max_iterations: int = 50, tolerance: float = 1e-8) -> dict:
     """:func:`design_topology` as a plain dict (no pandas)."""
     if mission not in aircraft.missions:
         raise KeyError(f"mission {mission!r} not in the aircraft file; it has: "
@@ -358,11 +354,10 @@ def design_point(aircraft: Aircraft, mission: str = "max_range", *, margin: floa
     V = math.nan
     converged = False
     for iteration in range(1, max_iterations + 1):
-        optimum = cruise_point(aircraft, NS=NS, NP=NP, h=h, Q_B=Q_start, capacity=capacity,
-                               esc_model=esc_model)
+        optimum = cruise_point(aircraft, NS=NS, NP=NP, h=h, Q_B=Q_start, capacity=capacity)
         V = optimum["V"] if optimum["feasible"] else optimum["V_ideal"]
         V = min(max(V, aircraft.airframe.V_min), aircraft.airframe.V_max)
-        s = static_chain(aircraft, NS, NP, h, V, Q_end, esc_model)
+        s = static_chain(aircraft, NS, NP, h, V, Q_end)
         NP_new = float(np.clip(motor.n_units * s["I_M"] / I_cell, box.NP_min, box.NP_max))
         NS_new = float(np.clip((1.0 + margin) * s["U_M"] / U_cell, box.NS_min, box.NS_max))
         step = max(abs(NS_new - NS), abs(NP_new - NP))
@@ -372,7 +367,7 @@ def design_point(aircraft: Aircraft, mission: str = "max_range", *, margin: floa
             break
     NS_int = int(min(max(math.ceil(NS - 1e-9), box.NS_min), box.NS_max))
     NP_int = int(min(max(math.ceil(NP - 1e-9), box.NP_min), box.NP_max))
-    steady = steady_point(aircraft, NS=NS_int, NP=NP_int, h=h, V=V, Q_B=Q_end, esc_model=esc_model)
+    steady = steady_point(aircraft, NS=NS_int, NP=NP_int, h=h, V=V, Q_B=Q_end)
     result = dict(mission=mission, NS=NS, NP=NP, NS_int=NS_int, NP_int=NP_int, V=V, h=h, Q_B=Q_start,
                   capacity=capacity, margin=margin, iterations=iteration, converged=converged)
     result.update({f"steady_{name}": value for name, value in steady.items()})

@@ -12,11 +12,11 @@ from emodel.mission import Mission
 from emodel.params import ClimbTable
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=60):
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=60):
     task = aircraft.mission_table("climb", ClimbTable)   # validated [missions.climb]
     h0, Q0 = task.h0, task.initial_consumed
 
-    mission = Mission(aircraft, name="climb", NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic)
+    mission = Mission(aircraft, name="climb", NS=NS, NP=NP, dynamic=dynamic)
     climb = mission.add_phase("climb", nfe=nfe)
     mission.start_steady_level(h=h0, Q_B=Q0)
     mission.end_steady_level(h=h0 + task.dh)

@@ -16,11 +16,11 @@ CLIMB_M = 500.0        # m, height gained in the climb
 CRUISE_M = 5000.0      # m, ground distance of the cruise phase
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=40):
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=40):
     task = aircraft.mission_table("max_range", MaxRangeTable)   # start state of the bwb6 tasks
     h0, Q0 = task.h0, task.initial_consumed
 
-    mission = Mission(aircraft, name="climb_cruise_descent", NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic)
+    mission = Mission(aircraft, name="climb_cruise_descent", NS=NS, NP=NP, dynamic=dynamic)
     climb = mission.add_phase("climb", nfe=nfe)
     cruise = mission.add_phase("cruise", nfe=nfe)
     descent = mission.add_phase("descent", nfe=nfe)

@@ -30,8 +30,8 @@ def hot_day(aircraft):
                                              sealed=True, T_start_above_air=SUN_SOAK_K))
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=60):
-    return emodel.build_mission("climb", hot_day(aircraft), NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic,
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=60):
+    return emodel.build_mission("climb", hot_day(aircraft), NS=NS, NP=NP, dynamic=dynamic,
                                 nfe=nfe)
 
 

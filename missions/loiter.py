@@ -52,13 +52,13 @@ LOITER_PER_NFE = {"paper": 2, "rate_limited": 8}
 RATE_LIMITED_SCHEME = "radau"
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=30, smoothing=None, scheme=None):
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=30, smoothing=None, scheme=None):
     limited = aircraft.rate_limits is not None
     scheme = scheme or (RATE_LIMITED_SCHEME if limited else None)   # None: the mission's default, the trapezoid
     task = aircraft.mission_table("max_range", MaxRangeTable)   # start state of the bwb6 tasks
     h0, Q0 = task.h0, task.initial_consumed
 
-    mission = Mission(aircraft, name="loiter", NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic)
+    mission = Mission(aircraft, name="loiter", NS=NS, NP=NP, dynamic=dynamic)
     climb = mission.add_phase("climb", nfe=nfe, scheme=scheme)
     loiter = mission.add_phase("loiter", nfe=LOITER_PER_NFE["rate_limited" if limited else "paper"] * nfe,
                                duration=LOITER_S, scheme=scheme)

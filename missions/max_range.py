@@ -12,12 +12,12 @@ from emodel.mission import Mission
 from emodel.params import MaxRangeTable
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=60):
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=60):
     task = aircraft.mission_table("max_range", MaxRangeTable)   # validated [missions.max_range]
     h0, Q0 = task.h0, task.initial_consumed
     budget = task.budget(aircraft.cell)   # Ah per cell: capacity_fraction (Q_max - Q_B0)
 
-    mission = Mission(aircraft, name="max_range", NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic)
+    mission = Mission(aircraft, name="max_range", NS=NS, NP=NP, dynamic=dynamic)
     cruise = mission.add_phase("cruise", nfe=nfe)
     mission.start_steady_level(h=h0, Q_B=Q0)
     mission.end_steady_level(h=h0 + task.dh)

@@ -11,11 +11,11 @@ from emodel.mission import Mission
 from emodel.params import MinCapacityTable
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=60):
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=60):
     task = aircraft.mission_table("min_capacity", MinCapacityTable)   # validated [missions.min_capacity]
     h0, Q0 = task.h0, task.initial_consumed
 
-    mission = Mission(aircraft, name="min_capacity", NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic)
+    mission = Mission(aircraft, name="min_capacity", NS=NS, NP=NP, dynamic=dynamic)
     cruise = mission.add_phase("cruise", nfe=nfe)
     mission.start_steady_level(h=h0, Q_B=Q0)
     mission.end_steady_level(h=h0 + task.dh)

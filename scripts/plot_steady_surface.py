@@ -21,12 +21,11 @@ def main():
     parser.add_argument("--out", default="out", type=Path, help="directory for the PNG and CSV")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    ac = load_aircraft(args.aircraft)
-    esc_model = args.esc_model or ac.esc.model
-    stem = f"steady_range_{esc_model}"
+    ac = load_aircraft(args.aircraft).with_esc_model(args.esc_model)
+    stem = f"steady_range_{ac.esc_model}"
 
     start = time.perf_counter()
-    df = steady_range_surface(ac, esc_model, path=args.out / f"{stem}.png")
+    df = steady_range_surface(ac, path=args.out / f"{stem}.png")
     elapsed = time.perf_counter() - start
     df.to_csv(args.out / f"{stem}.csv", index=False)
     best = df[df.status == "optimal"].sort_values("objective").iloc[-1]

@@ -83,7 +83,7 @@ class Run:
 
     # Fig. 10
     def steady(self, esc):
-        df = steady_range_surface(self.ac, esc, ns=self.ns, np_=self.np_,
+        df = steady_range_surface(self.ac.with_esc_model(esc), ns=self.ns, np_=self.np_,
                                   path=self.out / f"fig10_steady_range_{esc}.png")
         df.to_csv(self.out / f"steady_range_{esc}_{self.grid}.csv", index=False)
         return df
@@ -228,7 +228,7 @@ def main():
     for NP in run.np_:
         cells = []
         for esc in ESC_MODELS:
-            boundary = voltage_boundary(ac, NP, h=task_h0, Q_B=task_Q0, esc_model=esc, ns=run.ns)
+            boundary = voltage_boundary(ac.with_esc_model(esc), NP, h=task_h0, Q_B=task_Q0, ns=run.ns)
             cells += [boundary, per_np[esc][0].get(NP), per_np[esc][1].get(NP)]
         run.log(f"| {NP} | " + " | ".join("-" if c is None else str(c) for c in cells) + " |")
 

@@ -61,21 +61,21 @@ def test_output_paths_are_checked_before_the_solve(capsys, tmp_path):
 
 
 MISSION_FILES = {
-    "syntax": ("def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False)\n    pass\n",
+    "syntax": ("def build(aircraft, *, NS=None, NP=None, dynamic=False)\n    pass\n",
                ":1: syntax error"),
     "import": ("import no_such_module_anywhere\n", "loading the file failed (line 1): ModuleNotFoundError"),
     "nobuild": ("X = 1\n", "defines no function build()"),
-    "signature": ("def build(aircraft):\n    return None\n", "lacks the keyword argument(s) NS, NP, esc_model, dynamic"),
-    "raises": ("def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False):\n"
+    "signature": ("def build(aircraft):\n    return None\n", "lacks the keyword argument(s) NS, NP, dynamic"),
+    "raises": ("def build(aircraft, *, NS=None, NP=None, dynamic=False):\n"
                "    raise RuntimeError('no lift today')\n", "build() raised RuntimeError (line 2): no lift today"),
-    "notmission": ("def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False):\n    return 42\n",
+    "notmission": ("def build(aircraft, *, NS=None, NP=None, dynamic=False):\n    return 42\n",
                    "build() returned int, not an emodel.mission.Mission"),
     "noobjective": ("from emodel.mission import Mission\n"
-                    "def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False):\n"
+                    "def build(aircraft, *, NS=None, NP=None, dynamic=False):\n"
                     "    m = Mission(aircraft, NS=NS, NP=NP)\n    m.add_phase('cruise', nfe=5)\n    return m\n",
                     "the mission has 0 objectives; it needs exactly one"),
     "twoobjectives": ("import pyomo.environ as pyo\nfrom emodel.mission import Mission\n"
-                      "def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False):\n"
+                      "def build(aircraft, *, NS=None, NP=None, dynamic=False):\n"
                       "    m = Mission(aircraft, NS=NS, NP=NP)\n    c = m.add_phase('cruise', nfe=5)\n"
                       "    m.maximize(c.end('x'))\n    m.model.other = pyo.Objective(expr=c.tf)\n    return m\n",
                       "the mission has 2 objectives"),

@@ -175,7 +175,7 @@ def test_steady_messages_for_a_chain_that_cannot_close(ac):
     assert not p.feasible and math.isnan(p.I_B)
     assert f"the pack cannot deliver {p.power_motor:.1f} W to the motors (power ESC model: no cell current " \
            f"solves eta U_BP I_BP = n U_M I_M)" in p.violations
-    with pytest.raises(ValueError, match=r"^esc_model must be one of \('current', 'power'\), got 'ideal'$"):
+    with pytest.raises(ValueError, match=r"^esc\.model: unknown ESC model 'ideal'; the ESC models are current, power$"):
         steady_state(ac, NS=10, NP=6, h=100.0, V=20.0, esc_model="ideal")
 
 

@@ -64,6 +64,25 @@ def test_a_mission_files_own_relative_mission_is_the_one_beside_it(project):
     assert not (work / "ran").exists()
 
 
+def test_a_file_whose_build_takes_esc_model_gets_the_esc_model_inside_the_aircraft(project):
+    """A mission or campaign file of the older contract, ``build(aircraft, *, ..., esc_model=None, ...)`` handing
+    it on to build_mission or Campaign: build() is no longer given it, and the ESC model asked for reaches the
+    components inside the aircraft."""
+    folder, work = project
+    (folder / "wrapper.py").write_text(
+        "from emodel.mission.library import build_mission\n"
+        "def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False):\n"
+        "    assert esc_model is None\n"
+        "    return build_mission('leg.py', aircraft, NS=NS, NP=NP, esc_model=esc_model, nfe=5)\n")
+    ms = build_mission(folder / "wrapper.py", AC, esc_model="power")
+    esc = ms.first.vehicle.propulsion.esc_motor
+    assert ms.aircraft.esc_model == "power" and hasattr(esc, "power_balance") and not hasattr(esc, "pack_current")
+    campaign = build_campaign(folder / "camp.py", AC, esc_model="power", nfe=5)   # Campaign(aircraft, esc_model=None)
+    assert campaign.aircraft.esc_model == "power"
+    assert [ms.aircraft.esc_model for ms in campaign.missions.values()] == ["power", "power"]
+    assert not (work / "ran").exists()
+
+
 EXITS = {
     "at import": "import sys\nsys.exit(3)\n",
     "in build": ("import sys\ndef build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False):\n"

@@ -64,8 +64,8 @@ assert all(r.ok for r in results.values())
 
 # %%
 speeds = np.linspace(14.0, 30.0, 1601)
-current = np.array([emodel.steady.steady_point(aircraft, NS=10, NP=6, h=100.0, V=V, Q_B=0.335 + BUDGET_AH / 2,
-                                               esc_model="power")["I_B"] for V in speeds])
+current = np.array([emodel.steady.steady_point(aircraft.with_esc_model("power"), NS=10, NP=6, h=100.0, V=V,
+                                               Q_B=0.335 + BUDGET_AH / 2)["I_B"] for V in speeds])
 speed_to_fly = {}
 for wind, r in results.items():
     speed_to_fly[wind] = speeds[np.argmax((speeds + wind) / current)]

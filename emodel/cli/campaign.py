@@ -64,10 +64,10 @@ def cmd_pareto(args):
     cells, limits = cell_list(args, ac), pack_limits(args)
     check_limits(limits, ac, cells)
     for mission in missions:
-        build_mission(mission, ac, esc_model=args.esc_model)   # a bad name or file fails here, unsolved
+        build_mission(mission, ac)   # a bad name or file fails here, unsolved
     with cluster(args) as workers:
-        out = pareto_front(ac, missions, cells=cells if args.cells else None, esc_model=args.esc_model,
-                           backend=args.backend, limits=limits, prune=not args.no_prune,
+        out = pareto_front(ac, missions, cells=cells if args.cells else None, backend=args.backend,
+                           limits=limits, prune=not args.no_prune,
                            progress=not args.no_progress, jobs=workers or 1, **mesh)
     interrupted = bool(out["json"]["interrupted"])
     study_notes(out, args, ac, compared="the front's designs")
@@ -95,7 +95,7 @@ def cmd_campaign(args):
     mesh = transcription(args)
 
     def build(aircraft):
-        return build_campaign(args.file, aircraft, esc_model=args.esc_model, **mesh)
+        return build_campaign(args.file, aircraft, **mesh)
 
     probe = build(ac)   # a bad file fails here, before any solve
     if args.cells:

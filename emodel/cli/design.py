@@ -36,8 +36,8 @@ def cmd_design(args):
     from emodel.studies.design import design
 
     with cluster(args) as workers:
-        out = design(args.mission, aircraft(args), backend=args.backend, esc_model=args.esc_model,
-                     progress=not args.no_progress, jobs=workers or args.jobs, **transcription(args))
+        out = design(args.mission, aircraft(args), backend=args.backend, progress=not args.no_progress,
+                     jobs=workers or args.jobs, **transcription(args))
     emit(json.dumps(out["json"]) if args.json else out["report"])
     if args.plot and out["json"]["interrupted"]:
         print("note: no figure written: the run was interrupted", file=sys.stderr)
@@ -57,10 +57,10 @@ def cmd_design_cells(args):
     cells, limits = cell_list(args, ac), pack_limits(args)
     check_limits(limits, ac, cells)
     mesh = transcription(args)
-    build_mission(args.mission, ac, esc_model=args.esc_model, **mesh)   # a bad file fails here, unsolved
+    build_mission(args.mission, ac, **mesh)   # a bad file fails here, unsolved
 
     def build(aircraft):
-        return build_mission(args.mission, aircraft, esc_model=args.esc_model, **mesh)
+        return build_mission(args.mission, aircraft, **mesh)
 
     with cluster(args) as workers:
         out = design_cells(build, ac, cells, limits=limits, backend=args.backend, prune=not args.no_prune,

@@ -249,7 +249,8 @@ def write_output(what, path, write):
 
 
 def aircraft(args):
-    """The aircraft of ``--aircraft``, with the cell of ``--cell`` if given (and ``--thermal``)."""
+    """The aircraft of ``--aircraft``, with the cell of ``--cell`` and the ESC model of ``--esc-model`` if
+    given (and ``--thermal``): every setting of the aircraft travels inside it."""
     from emodel.params import ParameterError, load_aircraft
 
     try:
@@ -263,6 +264,7 @@ def aircraft(args):
             raise UsageError(f"--cell {args.cell}: {exc}") from None
     if getattr(args, "no_rate_limits", False):
         ac = ac.without_rate_limits()
+    ac = ac.with_esc_model(getattr(args, "esc_model", None))   # argparse has checked the name
     if getattr(args, "thermal", False):
         try:
             ac = ac.with_thermal()

@@ -63,8 +63,7 @@ def _mission(args, ac, dynamic=False):
     from emodel.mission.library import build_mission
 
     check_topology(ac, args.ns, args.np)
-    return build_mission(args.mission, ac, NS=args.ns, NP=args.np, esc_model=args.esc_model, dynamic=dynamic,
-                         **transcription(args))
+    return build_mission(args.mission, ac, NS=args.ns, NP=args.np, dynamic=dynamic, **transcription(args))
 
 
 def cmd_solve(args):

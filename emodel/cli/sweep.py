@@ -69,9 +69,10 @@ def cmd_sweep(args):
     check_topology(ac, max(ns), max(np_))
     t0 = time.perf_counter()
     with cluster(args) as workers, _out_written():
-        source = ac if args.cell or args.thermal else args.aircraft   # --thermal travels in the aircraft
+        # --cell, --thermal and --esc-model travel in the aircraft
+        source = ac if args.cell or args.thermal or args.esc_model else args.aircraft
         df = mission_sweep(args.mission, source, ns=ns, np_=np_, backend=args.backend,
-                           esc_model=args.esc_model, jobs=args.jobs, executor=workers and workers.executor(),
+                           jobs=args.jobs, executor=workers and workers.executor(),
                            out=args.out, warm_start=args.warm_start, progress=not args.no_progress,
                            **transcription(args))
     wall = time.perf_counter() - t0

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pyomo.common.config import ConfigValue, In, NonNegativeFloat
+from pyomo.common.config import ConfigValue, NonNegativeFloat
 
 from emodel import params
 from emodel.components.base import ALGEBRAIC, CONTROL, ComponentData, component_block, instance_of, time_config, units
@@ -14,8 +14,8 @@ __all__ = ["EscMotor"]
 class EscMotorData(ComponentData):
     """One ESC + motor unit, ``n_units`` of them in parallel on the pack.
 
-    Options: ``esc``, ``motor`` (emodel.params.ESC, .Motor), ``model``
-    ("current" or "power"; None: ``esc.model``), ``dynamic``, ``time``,
+    Options: ``esc``, ``motor`` (emodel.params.ESC, .Motor; ``esc.model`` says
+    which ESC equation, "current" or "power"), ``dynamic``, ``time``,
     ``time_scale``, ``load_inertia`` (kg m^2, the fan's, added to J_M), and the
     inputs ``U_BP``, ``I_BP`` (the pack's; required) and ``load_torque`` (N m, the fan's
     Q_P; default 0: no load).  The motor owns the shaft speed ``omega``; a fan
@@ -36,8 +36,6 @@ class EscMotorData(ComponentData):
     REQUIRED = ("esc", "motor", "U_BP", "I_BP")
     CONFIG.declare("esc", ConfigValue(domain=instance_of(params.ESC), doc="ESC parameters"))
     CONFIG.declare("motor", ConfigValue(domain=instance_of(params.Motor), doc="motor parameters"))
-    CONFIG.declare("model", ConfigValue(default=None, domain=In((None,) + params.ESC.MODELS),
-                                        doc='ESC model, "current" or "power"; None: esc.model'))
     CONFIG.declare("load_inertia", ConfigValue(default=0.0, domain=NonNegativeFloat,
                                                doc="inertia on the shaft besides the rotor, kg m^2"))
     CONFIG.declare("U_BP", ConfigValue(default=None, doc="pack voltage (V)"))
@@ -47,7 +45,7 @@ class EscMotorData(ComponentData):
     def build(self):
         super().build()
         esc, motor = self.config.esc, self.config.motor
-        model = self.config.model or esc.model
+        model = esc.model
         n_units = motor.n_units
         KV = motor.KV * units.V * units.s / units.rad
         KT = motor.KT * units.N * units.m / units.A

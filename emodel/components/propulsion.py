@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pyomo.common.config import ConfigValue, In
+from pyomo.common.config import ConfigValue
 
 from emodel import params
 from emodel.components.base import ComponentData, component_block, instance_of, time_config, units
@@ -20,9 +20,9 @@ class PropulsionData(ComponentData):
 
     Options: ``aircraft`` (emodel.params.Aircraft), ``time``, ``time_scale``,
     ``dynamic`` (cell filter and rotor dynamics with PI speed control),
-    ``esc_model`` (None: the aircraft's), ``NS``/``NP`` (shared scalar Vars;
-    None: the pack's own, bounded by the design box), ``integer``, and the
-    inputs ``V`` (airspeed, m/s) and ``rho`` (air density, kg/m^3).
+    ``NS``/``NP`` (shared scalar Vars; None: the pack's own, bounded by the
+    design box), ``integer``, and the inputs ``V`` (airspeed, m/s) and ``rho``
+    (air density, kg/m^3).  The ESC model is the aircraft's (``aircraft.esc_model``).
 
     Wiring: the pack reads the cell's U_B, I_B; the motor reads the pack's
     U_BP, I_BP; the fan reads the motor's omega; the motor's load torque is
@@ -35,8 +35,6 @@ class PropulsionData(ComponentData):
     CONFIG = time_config(dynamic=True)
     REQUIRED = ("aircraft",)
     CONFIG.declare("aircraft", ConfigValue(domain=instance_of(params.Aircraft), doc="parameter set"))
-    CONFIG.declare("esc_model", ConfigValue(default=None, domain=In((None,) + params.ESC.MODELS),
-                                            doc='"current" or "power"; None: aircraft.esc.model'))
     CONFIG.declare("NS", ConfigValue(default=None, doc="shared NS Var"))
     CONFIG.declare("NP", ConfigValue(default=None, doc="shared NP Var"))
     CONFIG.declare("integer", ConfigValue(default=False, doc="own NS, NP over the Integers"))
@@ -61,8 +59,7 @@ class PropulsionData(ComponentData):
         self.pack = Pack(params=ac.cell, design=ac.design, time=time, time_scale=time_scale, NS=self.config.NS,
                          NP=self.config.NP, integer=self.config.integer,
                          U_B=self.cell.U_B, I_B=self.cell.I_B)
-        self.esc_motor = EscMotor(esc=ac.esc, motor=ac.motor, model=self.config.esc_model,
-                                  time=time, dynamic=dynamic, time_scale=time_scale,
+        self.esc_motor = EscMotor(esc=ac.esc, motor=ac.motor, time=time, dynamic=dynamic, time_scale=time_scale,
                                   load_inertia=ac.ducted_fan.inertia,
                                   U_BP=self.pack.U_BP, I_BP=self.pack.I_BP)
         self.fan = DuctedFan(params=ac.ducted_fan, n_units=ac.motor.n_units, time=time,
@@ -99,7 +96,7 @@ class PropulsionData(ComponentData):
         ESC draws at ``t`` (the pack power for the "power" model, the pack current for "current":
         MODEL.md s.4), and the duty cycle of the motor voltage at ``t`` on that pack, U_M / (NS U_B),
         stays <= 1 (Eq. 14)."""
-        model = self.config.esc_model or self.config.aircraft.esc.model
+        model = self.config.aircraft.esc_model
         NS, NP = self.pack.NS[None], self.pack.NP[None]
         held = (NS * NP * cell.U_B * cell.I_B == self.power_battery[t] if model == "power"
                 else cell.I_B == self.cell.I_B[t])

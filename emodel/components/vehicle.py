@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from pyomo.common.config import Bool, ConfigValue, In
+from pyomo.common.config import Bool, ConfigValue
 from pyomo.core.expr.calculus.derivatives import Modes, differentiate
 from pyomo.core.expr.numvalue import native_numeric_types
 from pyomo.core.expr.visitor import replace_expressions
@@ -48,9 +48,9 @@ class VehicleData(ComponentData):
     """Sub-blocks ``airframe`` and ``propulsion``, wired without extra variables.
 
     Options: ``aircraft`` (emodel.params.Aircraft), ``time``, ``time_scale``,
-    ``dynamic``, ``esc_model`` (None: the aircraft's), ``NS``/``NP`` (shared
-    scalar Vars; None: the pack's own), ``integer``, ``wind`` (the airframe's
-    wind terms, for the phase input ``wind``).
+    ``dynamic``, ``NS``/``NP`` (shared scalar Vars; None: the pack's own),
+    ``integer``, ``wind`` (the airframe's wind terms, for the phase input
+    ``wind``).  The ESC model is the aircraft's (``aircraft.esc_model``).
 
     Phase inputs (:data:`PHASE_INPUTS`, :meth:`set_input`): ``m_A`` and ``wind``.
     Quantities a user declares for one phase (``Phase.add_state``) live in the
@@ -61,8 +61,6 @@ class VehicleData(ComponentData):
     CONFIG = time_config(dynamic=True)
     REQUIRED = ("aircraft",)
     CONFIG.declare("aircraft", ConfigValue(domain=instance_of(params.Aircraft), doc="parameter set"))
-    CONFIG.declare("esc_model", ConfigValue(default=None, domain=In((None,) + params.ESC.MODELS),
-                                            doc='"current" or "power"; None: aircraft.esc.model'))
     CONFIG.declare("NS", ConfigValue(default=None, doc="shared NS Var"))
     CONFIG.declare("NP", ConfigValue(default=None, doc="shared NP Var"))
     CONFIG.declare("integer", ConfigValue(default=False, doc="own NS, NP over the Integers"))
@@ -78,7 +76,7 @@ class VehicleData(ComponentData):
         self.airframe = Airframe(params=ac.airframe, env=ac.environment, time=time, time_scale=time_scale,
                                  wind=self.config.wind)
         self.propulsion = Propulsion(aircraft=ac, time=time, time_scale=time_scale, dynamic=self.config.dynamic,
-                                     esc_model=self.config.esc_model, NS=self.config.NS, NP=self.config.NP,
+                                     NS=self.config.NS, NP=self.config.NP,
                                      integer=self.config.integer, V=self.airframe.V, rho=self.airframe.rho,
                                      thermal=self.thermal_on)
         self.airframe.connect("thrust", self.propulsion.thrust)

@@ -66,8 +66,7 @@ class Campaign:
         if not isinstance(aircraft, Aircraft):
             raise TypeError(f"aircraft must be an emodel.params.Aircraft (emodel.load_aircraft), "
                             f"got {type(aircraft).__name__}")
-        self.aircraft = aircraft
-        self.esc_model = esc_model or aircraft.esc.model
+        self.aircraft = aircraft.with_esc_model(esc_model)   # None: the aircraft's; one pack, one ESC model
         self.model = m = pyo.ConcreteModel(name=name)
         declare_topology(m, aircraft.design)   # the shared NS, NP
         m.ties = pyo.ConstraintList(doc="each mission's NS and NP equal the shared design")
@@ -104,7 +103,7 @@ class Campaign:
     def of_mission(cls, ms) -> "Campaign":
         """A campaign of the one mission ``ms`` (its block and the campaign named after it), optimising
         the mission's own objective (same label, sense, units)."""
-        campaign = cls(ms.aircraft, name=_stem(ms.source or ms.model.name), esc_model=ms.esc_model)
+        campaign = cls(ms.aircraft, name=_stem(ms.source or ms.model.name))
         name = campaign.model.name
         campaign.add(ms, name=name)
         campaign.optimize(name)
@@ -120,19 +119,19 @@ class Campaign:
 
         if isinstance(mission, Mission):
             ms = mission
+        else:
+            mission = locate(mission)   # in a campaign file: the file beside it, which workers rebuild
+            ms = build_mission(mission, self.aircraft, dynamic=dynamic, nfe=nfe, scheme=scheme, ncp=ncp, **options)
+        if ms.aircraft.esc_model != self.aircraft.esc_model:
+            raise CampaignError(f"mission {ms.model.name!r} uses the {ms.aircraft.esc_model!r} ESC model, the "
+                                f"campaign the {self.aircraft.esc_model!r} one; one pack has one ESC model")
+        if isinstance(mission, Mission):
             if ms.aircraft != self.aircraft:
                 raise CampaignError(f"mission {ms.model.name!r} is built for another aircraft or cell than the "
                                     f"campaign's ({self.aircraft.name}, cell {self.aircraft.cell.name}); build it "
                                     "with the campaign's aircraft")
             if nfe is not None or scheme is not None or ncp is not None:
                 ms.set_transcription(nfe=nfe, scheme=scheme, ncp=ncp)
-        else:
-            mission = locate(mission)   # in a campaign file: the file beside it, which workers rebuild
-            ms = build_mission(mission, self.aircraft, esc_model=self.esc_model, dynamic=dynamic, nfe=nfe,
-                               scheme=scheme, ncp=ncp, **options)
-        if ms.esc_model != self.esc_model:
-            raise CampaignError(f"mission {ms.model.name!r} uses the {ms.esc_model!r} ESC model, the campaign "
-                                f"the {self.esc_model!r} one; one pack has one ESC model")
         if ms.model.parent_block() is not None:
             raise CampaignError(f"mission {ms.model.name!r} already belongs to a campaign")
         name = _identifier(name or _stem(ms.source or ms.model.name), "campaign mission name")
@@ -332,7 +331,7 @@ class Campaign:
         for name, ms in self.missions.items():
             if ms.steady_start is None:
                 continue
-            reason = diagnose.screen_point(self.aircraft, NS, NP, *ms.steady_start, self.esc_model)
+            reason = diagnose.screen_point(self.aircraft, NS, NP, *ms.steady_start)
             if reason:
                 return f"mission {name}: {reason}"
         return None

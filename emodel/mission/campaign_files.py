@@ -3,8 +3,8 @@
 A campaign file is a mission file whose ``build`` returns a
 :class:`~emodel.mission.campaign.Campaign`::
 
-    def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=None, scheme=None, ncp=None):
-        campaign = Campaign(aircraft, name="...", NS=NS, NP=NP, esc_model=esc_model)
+    def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=None, scheme=None, ncp=None):
+        campaign = Campaign(aircraft, name="...", NS=NS, NP=NP)
         ...
         return campaign
 
@@ -48,14 +48,17 @@ def _resolve(name_or_path) -> Path:
 
 
 def build_campaign(name_or_path, aircraft, *, esc_model=None, nfe=None, scheme=None, ncp=None) -> Campaign:
-    """Build a ready campaign (by name) or a campaign file for ``aircraft``; every error in the file
-    is one MissionFileError line naming it."""
+    """Build a ready campaign (by name) or a campaign file for ``aircraft`` (with the ESC model
+    ``esc_model`` if given: Aircraft.with_esc_model); every error in the file is one MissionFileError
+    line naming it."""
+    if esc_model is not None:   # it travels inside the aircraft to every mission
+        aircraft = aircraft.with_esc_model(esc_model)
     path = _resolve(name_or_path)
     module = load_mission_module(str(path), kind="campaign file")
     options = {k: v for k, v in (("nfe", nfe), ("scheme", scheme), ("ncp", ncp)) if v is not None}
     try:
         with running(path):   # a relative mission file in it is the one beside it
-            campaign = module.build(aircraft, esc_model=esc_model, **options)
+            campaign = module.build(aircraft, **options)
     except SystemExit as exc:
         raise stopped("campaign file", path, exc) from None
     except MissionFileError as exc:

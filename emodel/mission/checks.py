@@ -389,7 +389,7 @@ def chattering(result) -> dict:
     throttle = [q for q in pulsing if q["quantity"] in ELECTRIC]
     primary = max(throttle or pulsing, key=lambda q: q["amplitude"] / q["reference"]) if pulsing else None
     causes = []
-    if mission.esc_model == "current" and electric:
+    if mission.aircraft.esc_model == "current" and electric:
         causes.append("with the 'current' ESC model part throttle wastes the pack voltage the ESC does not pass on, "
                       "so pulsing the throttle (pulse-and-glide) beats steady flight: the continuous optimum "
                       "chatters (a relaxed control) and the mesh pulses at its own spacing")
@@ -410,7 +410,7 @@ def chattering(result) -> dict:
                         f"aircraft can fly (the aircraft file's [rate_limits], which the ready missions apply; in "
                         f"a script {where}.rate_limit('{name}', per_second=...)) or {where}.smooth('{name}', "
                         "weight=...)")
-    if mission.esc_model == "current" and electric:
+    if mission.aircraft.esc_model == "current" and electric:
         remedies.append("the 'power' ESC model (an ideal converter: --esc-model power)")
     if any(ph.scheme == "trapezoidal" for ph in mission.phases) and not electric:
         remedies.append("an L-stable collocation (--scheme radau)")

@@ -312,7 +312,7 @@ def formulation(mission) -> dict:
         if factor is not None:
             scaling[q.name] = float(factor)
     return {
-        "mission": m.name, "aircraft": mission.aircraft.name, "esc_model": mission.esc_model,
+        "mission": m.name, "aircraft": mission.aircraft.name, "esc_model": mission.aircraft.esc_model,
         "dynamic": mission.dynamic,
         "design_variables": [{"name": v.local_name, "fixed": v.fixed or v.lb == v.ub, "value": v.value,
                               "bounds": [v.lb, v.ub], "doc": v.doc} for v in (m.NS, m.NP)],

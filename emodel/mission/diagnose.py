@@ -18,12 +18,12 @@ from emodel import pyo, steady
 SPEEDS = 48  # airspeeds tried between V_min and V_max
 
 
-def screen_point(aircraft, NS, NP, h, Q_B, esc_model=None) -> str | None:
+def screen_point(aircraft, NS, NP, h, Q_B) -> str | None:
     """None if steady level flight exists at (h, Q_B) for some speed, else the reason."""
-    return screen_points(aircraft, [(NS, NP)], h, Q_B, esc_model)[(NS, NP)]
+    return screen_points(aircraft, [(NS, NP)], h, Q_B)[(NS, NP)]
 
 
-def screen_points(aircraft, points, h, Q_B, esc_model=None) -> dict:
+def screen_points(aircraft, points, h, Q_B) -> dict:
     """:func:`screen_point` of many (NS, NP) at once (one vectorised steady chain):
     {(NS, NP): None or the reason}."""
     af = aircraft.airframe
@@ -32,7 +32,7 @@ def screen_points(aircraft, points, h, Q_B, esc_model=None) -> dict:
     NS = np.array([p[0] for p in points], dtype=float)[:, None]
     NP = np.array([p[1] for p in points], dtype=float)[:, None]
     with np.errstate(all="ignore"):
-        s = steady.static_chain(aircraft, NS, NP, h, V[None, :], Q_B, esc_model)
+        s = steady.static_chain(aircraft, NS, NP, h, V[None, :], Q_B)
         limits = steady.limit_checks(aircraft, s)   # (mask over points x speeds, message) pairs, made once
     counts = sum(mask.astype(int) for mask, _ in limits)
     nu = np.where(np.isfinite(s["nu"]), s["nu"], np.inf)
@@ -56,8 +56,7 @@ def screen_points(aircraft, points, h, Q_B, esc_model=None) -> dict:
 
 
 def screen(mission, h, Q_B) -> str | None:
-    return screen_point(start_aircraft(mission), pyo.value(mission.NS), pyo.value(mission.NP), h, Q_B,
-                        mission.esc_model)
+    return screen_point(start_aircraft(mission), pyo.value(mission.NS), pyo.value(mission.NP), h, Q_B)
 
 
 def start_aircraft(mission):

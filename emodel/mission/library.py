@@ -5,15 +5,17 @@ the ``emodel`` package.  They are loaded from that location under private
 module names, never by ``import missions``, so a ``missions/`` folder in the
 user's working directory cannot shadow them.
 
-A mission file defines ``build(aircraft, *, NS=None, NP=None, esc_model=None,
-dynamic=False) -> emodel.mission.Mission`` (it may take more keyword
-arguments, e.g. ``nfe``, with defaults).  The mesh and the scheme are chosen
-after ``build`` (``Mission.set_transcription``), so a mission file need not
-know about them.  Everything that can go wrong with a file (a syntax error, an
-import error, no ``build``, a ``build`` with the wrong signature, one that
-raises, calls ``sys.exit`` or returns something that is not a Mission, a mission
-without exactly one objective) is a :class:`MissionFileError` whose message is one
-line naming the file.
+A mission file defines ``build(aircraft, *, NS=None, NP=None, dynamic=False)
+-> emodel.mission.Mission`` (it may take more keyword arguments, e.g. ``nfe``,
+with defaults).  The mesh and the scheme are chosen after ``build``
+(``Mission.set_transcription``), and the ESC model and the cells' temperature
+travel inside the aircraft (``Aircraft.with_esc_model``, ``with_thermal``), so a
+mission file need not know about them (an older file's ``esc_model=None`` is
+left at None: the aircraft's).  Everything that can go wrong with a file (a
+syntax error, an import error, no ``build``, a ``build`` with the wrong
+signature, one that raises, calls ``sys.exit`` or returns something that is not
+a Mission, a mission without exactly one objective) is a
+:class:`MissionFileError` whose message is one line naming the file.
 
 A relative path named while a user's file runs (``campaign.add("leg.py")``,
 ``build_mission("leg.py", ...)`` in a mission or campaign file) is the file beside
@@ -37,7 +39,7 @@ __all__ = ["MissionFileError", "READY", "ready_missions", "locate", "running", "
 
 PAPER_TASKS = ("max_range", "min_capacity", "climb")
 _READY_DIR = Path(__file__).resolve().parents[2] / "missions"
-BUILD_SIGNATURE = "build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False)"
+BUILD_SIGNATURE = "build(aircraft, *, NS=None, NP=None, dynamic=False)"
 
 
 class MissionFileError(MissionError):
@@ -171,7 +173,7 @@ def _check_signature(build, path):
     params = signature.parameters
     positional = [p for p in params.values() if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
     has_var_kw = any(p.kind is p.VAR_KEYWORD for p in params.values())
-    missing = [name for name in ("NS", "NP", "esc_model", "dynamic") if name not in params and not has_var_kw]
+    missing = [name for name in ("NS", "NP", "dynamic") if name not in params and not has_var_kw]
     required = [p.name for p in positional[1:] if p.default is p.empty]
     if not positional or missing or required:
         problem = ("it takes no aircraft argument" if not positional else
@@ -185,19 +187,23 @@ def build_mission(name_or_path, aircraft, *, NS=None, NP=None, esc_model=None, d
                   nfe=None, scheme=None, ncp=None, mesh=None, mesh_tol=None, thermal=None, **options):
     """Build a ready mission (by name) or a mission file for ``aircraft``; then set
     the starting mesh (``nfe``), the scheme (``scheme``, ``ncp``) of every phase and how solve()
-    refines the mesh (``mesh``: 'auto' or 'fixed', ``mesh_tol``) if given.  ``thermal``: model the
-    cells' temperature or not (docs/MODEL.md s.12; None: as the aircraft says, Aircraft.with_thermal).
+    refines the mesh (``mesh``: 'auto' or 'fixed', ``mesh_tol``) if given.  ``esc_model``: "current"
+    or "power" (None: the aircraft's, Aircraft.with_esc_model).  ``thermal``: model the cells'
+    temperature or not (docs/MODEL.md s.12; None: as the aircraft says, Aircraft.with_thermal).
     ``options``: further keyword arguments the file's build() accepts."""
     from emodel.mission.mission import Mission
 
-    if thermal is not None:   # it travels inside the aircraft, so every Mission the file builds has it
+    # they travel inside the aircraft, so every Mission the file builds has them
+    if esc_model is not None:
+        aircraft = aircraft.with_esc_model(esc_model)
+    if thermal is not None:
         aircraft = aircraft.with_thermal(bool(thermal))
 
     module = load_mission_module(name_or_path)
     label, path = _resolve(name_or_path)
     try:
         with running(path):
-            mission = module.build(aircraft, NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic, **options)
+            mission = module.build(aircraft, NS=NS, NP=NP, dynamic=dynamic, **options)
     except SystemExit as exc:
         raise stopped("mission file", path, exc) from None
     except MissionError:

@@ -85,7 +85,11 @@ AIRCRAFT_RATE_LIMIT = "aircraft_rate_limit_"
 
 
 class Mission:
-    """A trajectory-optimisation problem over one or more phases."""
+    """A trajectory-optimisation problem over one or more phases.
+
+    ``esc_model`` and ``thermal`` (None: as the aircraft has them) are settings of the aircraft
+    (``Aircraft.with_esc_model``, ``Aircraft.with_thermal``): :attr:`aircraft` carries them to every
+    phase, steady state and study."""
 
     def __init__(self, aircraft, *, name="mission", NS=None, NP=None, esc_model=None, dynamic=False,
                  integer=False, scheme="trapezoidal", ncp=None, mesh=None, thermal=None):
@@ -94,12 +98,10 @@ class Mission:
         if not isinstance(aircraft, Aircraft):
             raise TypeError(f"aircraft must be an emodel.params.Aircraft (emodel.load_aircraft), "
                             f"got {type(aircraft).__name__}")
-        if esc_model is not None and esc_model not in aircraft.esc.MODELS:
-            raise MissionError(f"esc_model must be one of {', '.join(aircraft.esc.MODELS)}, got {esc_model!r}")
+        aircraft = aircraft.with_esc_model(esc_model)   # None: the aircraft's; it travels inside the aircraft
         if thermal is not None:   # the cells' temperature (docs/MODEL.md s.12); None: the aircraft's
             aircraft = aircraft.with_thermal(bool(thermal))
         self.aircraft = aircraft
-        self.esc_model = esc_model or aircraft.esc.model
         self.dynamic = bool(dynamic)
         self.scheme, self.ncp = scheme, ncp
         from emodel.mission.refinement import MeshSettings
@@ -266,7 +268,7 @@ class Mission:
         climb-and-glide second start for the 'current' ESC model on a mission that ends at the
         altitude it starts at (MODEL.md s.9), none otherwise."""
         level = self._start is not None and self._end_h == self._start[0]
-        return EXCURSIONS_M if (self.esc_model == "current" and level) else ()
+        return EXCURSIONS_M if (self.aircraft.esc_model == "current" and level) else ()
 
     def constrain(self, name, relation):
         """Add a named constraint: a Pyomo relation (``==``, ``<=``, ``>=``) or an
@@ -540,7 +542,7 @@ class Mission:
         NS, NP = pyo.value(self.model.NS), pyo.value(self.model.NP)
         if V is None:
             V = self._cruise_speed(NS, NP, h0, Q0)
-        s = steady_point(ac, NS=NS, NP=NP, h=h0, V=V, Q_B=Q0, esc_model=self.esc_model)
+        s = steady_point(ac, NS=NS, NP=NP, h=h0, V=V, Q_B=Q0)
         n = len(self.phases)
         carried = {}
         for k, ph in enumerate(self.phases):
@@ -558,7 +560,7 @@ class Mission:
             carried = _integrate_states(ph, carried, skip={"h", *ph.trim_states()})
 
     def _cruise_speed(self, NS, NP, h, Q_B):
-        key = (NS, NP, h, Q_B, self.esc_model)   # a second start asks again for the same point
+        key = (NS, NP, h, Q_B)   # a second start asks again for the same point
         cached = getattr(self, "_speed_cache", None)
         if cached is not None and cached[0] == key:
             return cached[1]
@@ -569,8 +571,7 @@ class Mission:
     def _cruise_speed_of(self, NS, NP, h, Q_B):
         ac = self.aircraft
         # the best of 48 speeds is guess enough (the zoom to 1e-9 V_max is for the steady answer itself)
-        c = cruise_point(ac, NS=NS, NP=NP, h=h, Q_B=Q_B, capacity=0.1 * (ac.cell.Q_max - Q_B),
-                         esc_model=self.esc_model, refine=False)
+        c = cruise_point(ac, NS=NS, NP=NP, h=h, Q_B=Q_B, capacity=0.1 * (ac.cell.Q_max - Q_B), refine=False)
         V = float(c["V"])
         if not np.isfinite(V):
             V = 0.5 * (ac.airframe.V_min + ac.airframe.V_max)
@@ -754,8 +755,7 @@ class Mission:
         best = first = (res, self.values(), pyo.value(self.objective), dict(self.model.dual.items()))
         iterations, runs = res.solver.iterations, 1
         if restarts is None:
-            level = self._start is not None and self._end_h == self._start[0]
-            restarts = EXCURSIONS_M if (self.esc_model == "current" and level) else ()
+            restarts = self.default_restarts
         ahead = self._checks_ahead(first) if checks_ahead and restarts and _ok(res) else None
         checks = None
         kept = [first]

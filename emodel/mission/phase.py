@@ -195,7 +195,7 @@ class Phase:
             blk.tf.fix(duration)
         m = mission.model
         blk.vehicle = Vehicle(aircraft=ac, time=blk.tau, time_scale=blk.tf, dynamic=mission.dynamic,
-                              esc_model=mission.esc_model, NS=m.NS, NP=m.NP,
+                              NS=m.NS, NP=m.NP,
                               **{PHASE_INPUTS[i].option: True for i in inputs if PHASE_INPUTS[i].option})
         # the components' equations are the same at every point of tau: the solver translates and
         # differentiates each once (emodel.solver.declare_pointwise); the clones refine() and remesh()

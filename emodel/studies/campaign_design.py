@@ -110,8 +110,7 @@ def relaxed_estimate(problem) -> tuple[NodeResult, int]:
     source = _first_source(target)
     ac = target.aircraft
     try:
-        guess = design_point(ac, mission=source if source in ac.missions else "max_range",
-                             esc_model=target.esc_model)
+        guess = design_point(ac, mission=source if source in ac.missions else "max_range")
         starts.append((min(max(float(guess["NS"]), ns_lo), ns_hi), min(max(float(guess["NP"]), np_lo), np_hi)))
     except (KeyError, ValueError):
         pass
@@ -158,7 +157,7 @@ def standalone(campaign, name):
                             "built again on its own; add it by name or file, or give its reference value")
     source, options = recipe
     ms = campaign.missions[name]
-    alone = build_mission(source, campaign.aircraft, esc_model=campaign.esc_model, **options)
+    alone = build_mission(source, campaign.aircraft, **options)
     for mine, theirs in zip(alone.phases, ms.phases):
         mine.set_transcription(nfe=theirs.nfe, scheme=theirs.scheme, ncp=theirs.ncp)
     return alone
@@ -259,7 +258,7 @@ def _outline(campaign, limits, status, references, effort, interrupted, stage):
     stage Ctrl-C stopped, None if it did not)."""
     info = campaign.objective_info
     out = {"campaign": campaign.model.name, "aircraft": campaign.aircraft.name, "cell": campaign.aircraft.cell.name,
-           "esc_model": campaign.esc_model, "missions": list(campaign.missions),
+           "esc_model": campaign.aircraft.esc_model, "missions": list(campaign.missions),
            "objective": {"name": info.label, "sense": info.sense, "units": info.units},
            "limits": limits.as_dict(), "status": status,
            "integer": None, "references": references, "effort": effort, "interrupted": interrupted}

@@ -236,7 +236,7 @@ def design_campaign_cells(build, aircraft, cells, *, limits=None, backend=None, 
         references, _ = set_references(own, backend=backend, limits=limits, progress=progress, jobs=jobs)
     except ReferencesInterrupted as stop:
         info = own.objective_info
-        j = {"target": _name(own), "aircraft": aircraft.name, "esc_model": own.esc_model,
+        j = {"target": _name(own), "aircraft": aircraft.name, "esc_model": own.aircraft.esc_model,
              "objective": {"name": info.label, "sense": info.sense, "units": info.units},
              "interrupted": [getattr(c, "name", c) for c in cells], "interrupted_in": "the references",
              "references": {"cell": aircraft.cell.name, **stop.references}, "references_pending": stop.pending,
@@ -305,7 +305,7 @@ def _json(ranked, best, sense, limits, prune, prune_margin):
                              "branch_and_bound_solves": e.bnb.nlp_solves if e.bnb is not None else 0}
         rows.append(row)
     out = {"target": _name(target), "aircraft": target.aircraft.name if target else None,
-           "esc_model": target.esc_model if target else None,
+           "esc_model": target.aircraft.esc_model if target else None,
            "objective": {"name": info.label, "sense": info.sense, "units": info.units} if info else None,
            "limits": limits.as_dict(), "cells": rows, "chosen": None, "runner_up": None,
            "pruning": {"enabled": prune, "heuristic": True, "margin": prune_margin, "rule": PRUNING,

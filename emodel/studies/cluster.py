@@ -4,7 +4,7 @@ copy of a mission (:func:`mission_recipe`).
 The cluster itself (tasks, replicas, the state each task carries) is
 :mod:`emodel.parallel.cluster`, which knows no mission; this module tells it how to build one again:
 from the mission's source (a ready name, or a mission file by its absolute path, which the workers
-must see at that path), its aircraft (with the cell and the design box of the study), its ESC model,
+must see at that path), its aircraft (with the cell, the ESC model and the design box of the study),
 and each phase's transcription, exactly as ``emodel.studies.campaign_design.standalone`` builds a
 campaign's mission again on its own.  A mission built another way (by hand, in a script) has no
 source: its point solves run in the calling process, as with ``jobs=1``.
@@ -23,11 +23,12 @@ from emodel.parallel.cluster import Cluster, ClusterError
 __all__ = ["Cluster", "ClusterError", "connect", "mission_recipe", "rebuild_mission"]
 
 
-def rebuild_mission(source, aircraft, esc_model, dynamic, transcription):
-    """On a worker: the mission ``source`` for ``aircraft``, each phase on its ``(nfe, scheme, ncp)``."""
+def rebuild_mission(source, aircraft, dynamic, transcription):
+    """On a worker: the mission ``source`` for ``aircraft`` (which carries the ESC model), each phase on
+    its ``(nfe, scheme, ncp)``."""
     from emodel.mission.library import build_mission
 
-    ms = build_mission(source, aircraft, esc_model=esc_model, dynamic=dynamic)
+    ms = build_mission(source, aircraft, dynamic=dynamic)
     for phase, (nfe, scheme, ncp) in zip(ms.phases, transcription):
         phase.set_transcription(nfe=nfe, scheme=scheme, ncp=ncp)
     return ms
@@ -42,7 +43,7 @@ def mission_recipe(ms):
         return None
     if source not in READY:
         source = os.path.abspath(source)   # a worker's working folder is not this one's
-    return functools.partial(rebuild_mission, source, ms.aircraft, ms.esc_model, bool(getattr(ms, "dynamic", False)),
+    return functools.partial(rebuild_mission, source, ms.aircraft, bool(getattr(ms, "dynamic", False)),
                              tuple((ph.nfe, ph.scheme, ph.ncp) for ph in ms.phases))
 
 

@@ -155,7 +155,7 @@ class DesignProblem:
         (ns_lo, ns_hi), (np_lo, np_hi) = self.box["NS"], self.box["NP"]
         points = [(a, b) for a in range(ns_lo, ns_hi + 1) for b in range(np_lo, np_hi + 1)]
         start = ms.steady_start
-        self._screened = (diagnose.screen_points(ms.aircraft, points, *start, ms.esc_model) if start is not None
+        self._screened = (diagnose.screen_points(ms.aircraft, points, *start) if start is not None
                           else dict.fromkeys(points))
 
     def polish(self, point, objective, info):
@@ -426,6 +426,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     their gap, the IPOPT runs spent, and a report.  Returns a dict with 'json' and
     'report' (text), and the Results of both optima.  ``jobs``: point solves side by side
     (default: every core this process may use; 1: one after another, with the same results).
+    ``esc_model``: "current" or "power" (None: the aircraft's, Aircraft.with_esc_model).
 
     ``mesh`` ('auto', the default, or 'fixed'), ``mesh_tol``: branch and bound searches on the
     starting mesh (``nfe``); with 'auto' its integer optimum is then refined until its answer passes
@@ -438,8 +439,8 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     from emodel.parallel.forked import in_child, resolve_jobs
     from emodel.steady import design_point
 
-    ac = aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)
-    ms = build_mission(mission, ac, esc_model=esc_model, nfe=nfe, scheme=scheme, ncp=ncp)
+    ac = (aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)).with_esc_model(esc_model)
+    ms = build_mission(mission, ac, nfe=nfe, scheme=scheme, ncp=ncp)
     settings = MeshSettings.of(ms.mesh if mesh is None else mesh, tol=mesh_tol)
     info = ms.objective_info
     problem = DesignProblem(ms, backend, jobs=resolve_jobs(jobs))
@@ -449,7 +450,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     candidates = []
     source = ms.source if ms.source in ac.missions else "max_range"
     # the design method (steady flight, numpy) in a forked copy while the relaxation is translated here
-    guessing = in_child(lambda: design_point(ac, mission=source, esc_model=esc_model)) if problem.jobs > 1 else None
+    guessing = in_child(lambda: design_point(ac, mission=source)) if problem.jobs > 1 else None
     if guessing is not None:
         from emodel.solver.plugin import prepare
 
@@ -458,7 +459,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     try:
         guess = guessing.result() if guessing is not None else None
         if guess is None:   # one after another, or the copy failed (a bad mission table raises here)
-            guess = design_point(ac, mission=source, esc_model=esc_model)
+            guess = design_point(ac, mission=source)
         problem.root_start = (float(guess["NS"]), float(guess["NP"]))
     except (KeyError, ValueError):
         pass   # the centre of the box
@@ -553,7 +554,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
               "branch_and_bound_solves": bnb.nlp_solves, "polish_solves": bnb.polish_solves, "box_points": n_box,
               "jobs": problem.jobs}
     effort["final_mesh_solves"] = final.solves if final is not None else 0
-    out_json = {"mission": str(mission), "aircraft": ac.name, "cell": ac.cell.name, "esc_model": ms.esc_model,
+    out_json = {"mission": str(mission), "aircraft": ac.name, "cell": ac.cell.name, "esc_model": ms.aircraft.esc_model,
                 "formulation": ac.formulation,
                 "transcription": [{"phase": p.name, "scheme": p.scheme, "nfe": p.nfe, "ncp": p.ncp}
                                   for p in ms.phases],
@@ -568,7 +569,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         from emodel.studies.thermal import thermal_design
 
         without = design(mission, ac.with_thermal(False), nfe=nfe, scheme=scheme, ncp=ncp, backend=backend,
-                         esc_model=esc_model, progress=False, jobs=jobs, mesh=mesh, mesh_tol=mesh_tol)
+                         progress=False, jobs=jobs, mesh=mesh, mesh_tol=mesh_tol)
         out_json["thermal"] = thermal_design(integer_result, integer_json, without["json"]["integer"])
     report = design_report(out_json, integer_result.warnings() if integer_result is not None else [])
     if plot and not interrupted:

@@ -40,14 +40,14 @@ def argbest_per_np(df, column, sense):
     return out
 
 
-def voltage_boundary(ac, NP, *, h, Q_B, esc_model=None, ns=None):
+def voltage_boundary(ac, NP, *, h, Q_B, ns=None):
     """Smallest NS for which steady level flight at (h, Q_B) is feasible at some airspeed of
     [V_min, V_max] (emodel.steady_state at 48 speeds), or None: the series count at which the
     cells just supply the motor voltage, independent of any trajectory solve."""
     af = ac.airframe
     for NS in ns or range(ac.design.NS_min, ac.design.NS_max + 1):
         for V in np.linspace(af.V_min, af.V_max, 48):
-            if steady_state(ac, NS=NS, NP=NP, h=h, V=V, Q_B=Q_B, esc_model=esc_model).feasible:
+            if steady_state(ac, NS=NS, NP=NP, h=h, V=V, Q_B=Q_B).feasible:
                 return NS
     return None
 
@@ -60,21 +60,19 @@ def grid_optimum(df, column="objective", sense="max"):
     return row
 
 
-def steady_range_surface(ac, esc_model=None, *, ns=None, np_=None, path=None):
+def steady_range_surface(ac, *, ns=None, np_=None, path=None):
     """The steady cruise range (km) of every (NS, NP) as a sweep-shaped DataFrame
     (NS, NP, status, objective, V, CL, I_B, message); plotted to ``path`` if given
     (the paper's Fig. 10 analogue)."""
     mission = ac.missions["max_range"]
     Q_B = mission["initial_consumed"]
     capacity = mission["capacity_fraction"] * (ac.cell.Q_max - Q_B)
-    esc_model = esc_model or ac.esc.model
     ns = ns or range(ac.design.NS_min, ac.design.NS_max + 1)
     np_ = np_ or range(ac.design.NP_min, ac.design.NP_max + 1)
     rows = []
     for NS in ns:
         for NP in np_:
-            c = cruise_optimum(ac, NS=NS, NP=NP, h=mission["h0"], Q_B=Q_B, capacity=capacity,
-                               esc_model=esc_model)
+            c = cruise_optimum(ac, NS=NS, NP=NP, h=mission["h0"], Q_B=Q_B, capacity=capacity)
             rows.append(dict(NS=NS, NP=NP, status="optimal" if c.feasible else "infeasible",
                              objective=c.range / 1000.0, V=c.V, CL=c.CL, I_B=c.I_B,
                              message=c.violations))
@@ -84,6 +82,6 @@ def steady_range_surface(ac, esc_model=None, *, ns=None, np_=None, path=None):
 
         plot_surface(df, z="objective", optimum="max", zlabel="steady cruise range (km)",
                      title=f"{ac.name}: steady-state range, {capacity:.4f} Ah per cell from "
-                           f"{Q_B:g} Ah, h = {mission['h0']:g} m, ESC model '{esc_model}'",
+                           f"{Q_B:g} Ah, h = {mission['h0']:g} m, ESC model '{ac.esc_model}'",
                      path=path)
     return df

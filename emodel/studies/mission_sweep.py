@@ -5,8 +5,8 @@ and re-solved with NS and NP held at each grid point; NS and NP are variables
 of the NLP held by equal bounds, so a new point costs no new translation.
 
 Each sweep file records what produced it (:func:`fingerprint`): the mission
-and its file's content hash, the aircraft (its file or bundled name, its cell
-and a hash of its parsed parameters), the ESC model, the dynamic mode, the mesh
+and its file's content hash, the aircraft (its file or bundled name, its cell,
+its ESC model and a hash of its parsed parameters), the dynamic mode, the mesh
 and scheme of every phase, the backend, the IPOPT options and the emodel
 version.  A sweep resumes only into a file with the same fingerprint.
 """
@@ -47,17 +47,17 @@ def _column(name, units):
 _MISSIONS: dict = {}
 
 
-def cached_mission(mission, aircraft, transcription, esc_model, dynamic=False):
-    """The mission built once per process for (mission, aircraft, transcription, esc_model)."""
+def cached_mission(mission, aircraft, transcription, dynamic=False):
+    """The mission built once per process for (mission, aircraft, transcription, dynamic)."""
     from emodel.mission.library import build_mission
 
-    key = (str(mission), _aircraft_key(aircraft), tuple(sorted(transcription.items())), esc_model, dynamic)
+    key = (str(mission), _aircraft_key(aircraft), tuple(sorted(transcription.items())), dynamic)
     ms = _MISSIONS.get(key)
     if ms is None:
         ac = _load(aircraft)
         d = ac.design
-        ms = _MISSIONS[key] = build_mission(mission, ac, NS=d.NS_min, NP=d.NP_min, esc_model=esc_model,
-                                            dynamic=dynamic, **transcription)
+        ms = _MISSIONS[key] = build_mission(mission, ac, NS=d.NS_min, NP=d.NP_min, dynamic=dynamic,
+                                            **transcription)
         ms.discretize()
     return ms
 
@@ -89,22 +89,21 @@ def _summary_row(ms, result) -> dict:
     return row
 
 
-def solve_point(point, warm, *, mission, aircraft, transcription=None, esc_model=None, backend=None,
-                dynamic=False):
+def solve_point(point, warm, *, mission, aircraft, transcription=None, backend=None, dynamic=False):
     """Sweep worker: one grid point -> a table row (module level, so it pickles)."""
-    ms = cached_mission(mission, aircraft, transcription or {}, esc_model, dynamic)
+    ms = cached_mission(mission, aircraft, transcription or {}, dynamic)
     result, _ = solve_fixed(ms, point["NS"], point["NP"], warm, backend=backend)
     row = _summary_row(ms, result)
     row["warm"] = ms.values() if result.ok else None
     return row
 
 
-def screen_point(point, *, aircraft, h, Q_B, esc_model=None):
+def screen_point(point, *, aircraft, h, Q_B):
     """The steady-flight screen of a grid point (None: may be feasible)."""
-    return diagnose.screen_point(_load(aircraft), point["NS"], point["NP"], h, Q_B, esc_model)
+    return diagnose.screen_point(_load(aircraft), point["NS"], point["NP"], h, Q_B)
 
 
-def fingerprint(mission, aircraft, ms, *, backend, esc_model, dynamic, screen, options=None) -> dict:
+def fingerprint(mission, aircraft, ms, *, backend, dynamic, screen, options=None) -> dict:
     """What produced a sweep (see the module docstring), as flat JSON-able values."""
     from emodel.mission.library import mission_source
     from emodel.mission.mission import IPOPT_OPTIONS
@@ -114,11 +113,11 @@ def fingerprint(mission, aircraft, ms, *, backend, esc_model, dynamic, screen, o
     return {**mission_source(mission),
             "aircraft": str(aircraft) if isinstance(aircraft, (str, Path)) else aircraft.name,
             "cell": _load(aircraft).cell.name,   # named, so that a sweep of another cell says so
+            "esc_model": ms.aircraft.esc_model,   # named too (the parameters' hash below holds it as well)
             # the parsed parameter set (every value, the catalogue cell included), not the file's
             # bytes: a comment changes nothing, any value does, and an Aircraft built in Python has one too
             "aircraft_parameters_sha256": hashlib.sha256(repr(_load(aircraft)).encode()).hexdigest(),
-            "screen": bool(screen),
-            "esc_model": ms.esc_model, "dynamic": bool(dynamic),
+            "screen": bool(screen), "dynamic": bool(dynamic),
             "transcription": "; ".join(f"{p.name}: {p.description}" for p in ms.phases),
             "backend": backend or DEFAULT_BACKEND, "ipopt_options": json.dumps({**IPOPT_OPTIONS, **(options or {})}, sort_keys=True),
             "objective": f"{ms.objective_info.sense} {ms.objective_info.label} [{ms.objective_info.units}]",
@@ -138,25 +137,29 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, scheme=None, ncp=None
     against solve's 14481.58 m).
 
     ``aircraft``: a bundled name, a TOML path or an ``Aircraft`` (e.g. a
-    ``dataclasses.replace`` of one, for parameter studies).
+    ``dataclasses.replace`` of one, for parameter studies); ``esc_model``: "current" or "power"
+    (None: the aircraft's, Aircraft.with_esc_model).
     """
-    ac = _load(aircraft)
+    loaded = _load(aircraft)
+    ac = loaded.with_esc_model(esc_model)   # it travels inside the aircraft, to every worker
+    if ac is not loaded:   # another ESC model than the file's: the Aircraft itself is what a sweep of it is of
+        aircraft = ac
     transcription = {k: v for k, v in (("nfe", nfe), ("scheme", scheme), ("ncp", ncp)) if v is not None}
     # a name or path is loaded by each worker; an Aircraft object (a frozen dataclass) is pickled to it
     shipped = str(aircraft) if isinstance(aircraft, (str, Path)) else ac
     fn = functools.partial(solve_point, mission=str(mission), aircraft=shipped, transcription=transcription,
-                           esc_model=esc_model, backend=backend, dynamic=dynamic)
-    ms = cached_mission(mission, aircraft, transcription, esc_model, dynamic)  # this process's copy
+                           backend=backend, dynamic=dynamic)
+    ms = cached_mission(mission, aircraft, transcription, dynamic)  # this process's copy
     screen_fn = None
     if screen and ms.steady_start is not None:
         h0, Q0 = ms.steady_start
         # the loaded parameter set travels with the screen: no TOML read per point
-        screen_fn = functools.partial(screen_point, aircraft=ac, h=h0, Q_B=Q0, esc_model=esc_model)
+        screen_fn = functools.partial(screen_point, aircraft=ac, h=h0, Q_B=Q0)
     sense = ms.sense
     df = sweep(fn, {"NS": list(ns), "NP": list(np_)}, jobs=jobs, executor=executor, out=out, progress=progress,
                warm_start=warm_start, screen=screen_fn, sense=sense,
-               fingerprint=fingerprint(mission, aircraft, ms, backend=backend, esc_model=esc_model,
-                                       dynamic=dynamic, screen=screen) if out is not None else None,
+               fingerprint=fingerprint(mission, aircraft, ms, backend=backend, dynamic=dynamic,
+                                       screen=screen) if out is not None else None,
                columns=row_columns(ms), every_status=_every_status(ms))
     info = ms.objective_info
     df.attrs["sense"] = sense

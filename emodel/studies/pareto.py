@@ -120,8 +120,8 @@ def non_dominated(points, senses, key=lambda p: p):
 class CellFront:
     """The front of one cell: its campaign, scorers, levels and points."""
 
-    def __init__(self, aircraft, missions, transcription, *, esc_model, backend, limits, jobs=1):
-        self.campaign = Campaign(aircraft, name="_and_".join(_label(m) for m in missions), esc_model=esc_model)
+    def __init__(self, aircraft, missions, transcription, *, backend, limits, jobs=1):
+        self.campaign = Campaign(aircraft, name="_and_".join(_label(m) for m in missions))
         keys = []   # the campaign's block names (a mission file's stem), which key everything below
         for name in missions:
             self.campaign.add(name, **transcription)
@@ -252,12 +252,14 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
     """The front of ``missions`` = (A, B), ready names or mission files, over integer designs of
     ``aircraft`` (and over ``cells``, catalogue names, if given).  Returns a dict with 'json', 'report'
     and 'fronts' ({cell name: CellFront}).  ``jobs``: where the missions' own point solves run (a
-    number, or an ``emodel.studies.cluster`` Cluster; the same results)."""
+    number, or an ``emodel.studies.cluster`` Cluster; the same results).  ``esc_model``: "current" or
+    "power" (None: the aircraft's, Aircraft.with_esc_model)."""
     from emodel.params import load_cell
 
     if len(missions) != 2 or missions[0] == missions[1]:
         raise ValueError(f"a Pareto front takes two different missions, got {', '.join(map(str, missions))}")
     limits = limits or PackLimits()
+    aircraft = aircraft.with_esc_model(esc_model)   # None: the aircraft's; it travels inside the aircraft
     transcription = {k: v for k, v in (("nfe", nfe), ("scheme", scheme), ("ncp", ncp)) if v is not None}
     cell_list = [load_cell(c) if isinstance(c, str) else c for c in cells] if cells else [aircraft.cell]
     fronts, ideals, skipped = {}, {}, {}
@@ -268,8 +270,8 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
         except ValueError as exc:
             skipped[cell.name] = str(exc)
             continue
-        fronts[cell.name] = CellFront(limited, tuple(map(str, missions)), transcription, esc_model=esc_model,
-                                      backend=backend, limits=limits, jobs=jobs)
+        fronts[cell.name] = CellFront(limited, tuple(map(str, missions)), transcription, backend=backend,
+                                      limits=limits, jobs=jobs)
     names = [_label(m) for m in missions]
     some = next(iter(fronts.values()), None)
     if some is None:
@@ -405,7 +407,7 @@ def _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraf
     total_runs = sum(c["effort"]["ipopt_runs"] for c in per_cell if "effort" in c)
     return {"missions": [{"name": n, "objective": {"name": i.label, "sense": i.sense, "units": i.units}}
                          for n, i in zip(names, infos)],
-            "aircraft": aircraft.name, "esc_model": some.campaign.esc_model, "limits": limits.as_dict(),
+            "aircraft": aircraft.name, "esc_model": some.campaign.aircraft.esc_model, "limits": limits.as_dict(),
             "front": front, "ends": ends, "own_optima": own_optima, "cells": per_cell, "method": METHOD,
             "certificate": CERTIFICATE,
             "effort": {"nlp_solves": total_solves, "ipopt_runs": total_runs}}

@@ -13,8 +13,8 @@ import emodel
 WEIGHTS = {"max_range": 1.0, "climb": 1.0}
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=None, scheme=None, ncp=None):
-    campaign = emodel.Campaign(aircraft, name="range_and_climb_weighted", NS=NS, NP=NP, esc_model=esc_model)
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=None, scheme=None, ncp=None):
+    campaign = emodel.Campaign(aircraft, name="range_and_climb_weighted", NS=NS, NP=NP)
     mesh = {"nfe": nfe, "scheme": scheme, "ncp": ncp}
     campaign.add("max_range", **mesh)
     campaign.add("climb", **mesh)

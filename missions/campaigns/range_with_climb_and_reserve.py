@@ -15,8 +15,8 @@ import emodel
 CLIMB_TIME_MAX = 120.0   # s, to climb the 500 m of [missions.climb]
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=None, scheme=None, ncp=None):
-    campaign = emodel.Campaign(aircraft, name="range_with_climb_and_reserve", NS=NS, NP=NP, esc_model=esc_model)
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=None, scheme=None, ncp=None):
+    campaign = emodel.Campaign(aircraft, name="range_with_climb_and_reserve", NS=NS, NP=NP)
     mesh = {"nfe": nfe, "scheme": scheme, "ncp": ncp}
     campaign.add("max_range", **mesh)
     climb = campaign.add("climb", **mesh)

@@ -41,10 +41,10 @@ def _vehicle(aircraft, dynamic, esc_model=None):
     if dynamic:
         m.t = ContinuousSet(bounds=(0.0, 1.0))
         m.tf = pyo.Var(initialize=TIME_SCALE, units=units.s)
-        m.vehicle = Vehicle(aircraft=aircraft, time=m.t, time_scale=m.tf, dynamic=True,
-                            esc_model=esc_model, NS=m.NS, NP=m.NP)
+        m.vehicle = Vehicle(aircraft=aircraft.with_esc_model(esc_model), time=m.t, time_scale=m.tf, dynamic=True,
+                            NS=m.NS, NP=m.NP)
     else:
-        m.vehicle = Vehicle(aircraft=aircraft, esc_model=esc_model, NS=m.NS, NP=m.NP)
+        m.vehicle = Vehicle(aircraft=aircraft.with_esc_model(esc_model), NS=m.NS, NP=m.NP)
     for var in m.vehicle.component_objects(pyo.Var, descend_into=True):
         if var.is_reference():
             continue                    # NS, NP: the model's own, set above
@@ -174,7 +174,7 @@ def test_vehicle_passes_its_options_to_the_propulsion(asym):
     m = pyo.ConcreteModel()
     m.NS = pyo.Var(initialize=9.0, domain=pyo.Integers)
     m.NP = pyo.Var(initialize=5.0)
-    m.v = Vehicle(aircraft=asym, esc_model="power", NS=m.NS, NP=m.NP)
+    m.v = Vehicle(aircraft=asym.with_esc_model("power"), NS=m.NS, NP=m.NP)   # the ESC model inside the aircraft
     p = m.v.propulsion
     assert p.NS[None] is m.NS and p.NP[None] is m.NP
     assert hasattr(p.esc_motor, "power_balance")

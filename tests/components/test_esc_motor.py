@@ -26,7 +26,7 @@ def test_power_model_balance_closes(ac, solve):
     # MODEL.md s.4 "power": eta U_BP I_BP = n U_M I_M, here with a 0.05 N m load per motor
     m = pyo.ConcreteModel()
     m.I_BP = pyo.Var(initialize=5.0, units=pyo.units.A, bounds=(0, 200))
-    m.em = EscMotor(esc=ac.esc, motor=ac.motor, model="power", U_BP=40.0, I_BP=m.I_BP, load_torque=0.05)
+    m.em = EscMotor(esc=ac.with_esc_model("power").esc, motor=ac.motor, U_BP=40.0, I_BP=m.I_BP, load_torque=0.05)
     assert_units_consistent(m)
     m.em.nu.fix(0.6)
     solve(m)

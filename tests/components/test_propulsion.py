@@ -15,7 +15,7 @@ units = pyo.units
 def _static_point(ac, esc_model):
     m = pyo.ConcreteModel()
     m.airframe = Airframe(params=ac.airframe, env=ac.environment)
-    m.propulsion = Propulsion(aircraft=ac, esc_model=esc_model, V=m.airframe.V, rho=m.airframe.rho)
+    m.propulsion = Propulsion(aircraft=ac.with_esc_model(esc_model), V=m.airframe.V, rho=m.airframe.rho)
     m.airframe.connect("thrust", m.propulsion.thrust)
     m.airframe.connect("mass", ac.airframe.mass * units.kg + m.propulsion.cell_mass)
     return m

@@ -12,7 +12,8 @@ import json
 
 import pytest
 
-from tests.golden.make_golden import CASES, answer, path
+import emodel
+from tests.golden.make_golden import CASES, answer, path, steady_fields
 
 # (pareto_max_range_climb and campaign_cells_range_and_climb_weighted, 120-150 s under load, are slow: the
 # default suite runs pareto and campaign through tests/studies/test_campaign.py)
@@ -30,3 +31,20 @@ DEFAULT = {"solve_climb_cruise_descent", "design_max_range", "design_cells_max_r
 def test_the_answer_is_the_golden_one(name):
     golden = json.loads(path(name).read_text())
     assert answer(name) == golden
+
+
+# The ESC model travels inside the aircraft: a mission or a design for ``ac.with_esc_model("power")``, from
+# Python, gives what `emodel solve|design ... --esc-model power` printed when the ESC model was a keyword
+# threaded through the missions, studies and components (the golden files, recorded then).
+def test_a_solve_for_the_aircraft_with_the_power_esc_model_is_the_command_lines():
+    golden = json.loads(path("solve_max_range_power").read_text())
+    ac = emodel.load_aircraft("bwb6").with_esc_model("power")
+    result = emodel.build_mission("max_range", ac, NS=10, NP=6, nfe=20, mesh="fixed").solve(checks_ahead=True)
+    assert steady_fields(json.loads(result.to_json())) == golden["output"]
+
+
+def test_a_design_for_the_aircraft_with_the_power_esc_model_is_the_command_lines():
+    golden = json.loads(path("design_max_range_power").read_text())
+    ac = emodel.load_aircraft("bwb6").with_esc_model("power")
+    out = emodel.design("max_range", ac, nfe=20, mesh="fixed", progress=False)
+    assert steady_fields(json.loads(json.dumps(out["json"]))) == golden["output"]

@@ -204,6 +204,10 @@ def test_campaign_errors_name_the_mission_or_the_argument():
     other = build_mission("max_range", AC.with_cell("INR21700-50E"), nfe=NFE)
     with pytest.raises(CampaignError, match="another aircraft or cell"):
         campaign.add(other)
+    ideal = build_mission("max_range", AC, esc_model="power", nfe=NFE)   # the aircraft differs in its ESC model
+    with pytest.raises(CampaignError, match=r"^mission 'max_range' uses the 'power' ESC model, the campaign the "
+                                            r"'current' one; one pack has one ESC model$"):
+        campaign.add(ideal)
 
 
 def test_a_campaign_file_finds_its_mission_files_beside_it_from_any_folder(tmp_path, monkeypatch):

@@ -38,7 +38,7 @@ def task2():
 @pytest.fixture(scope="module")
 def steady():
     """Fig. 10: steady cruise range on every NS (the boundary needs unit NS steps)."""
-    return paper.steady_range_surface(AC, "current", ns=range(2, 17), np_=NP_GRID)
+    return paper.steady_range_surface(AC.with_esc_model("current"), ns=range(2, 17), np_=NP_GRID)
 
 
 @pytest.fixture(scope="module")
