@@ -48,6 +48,7 @@ from emodel.components.pack import declare_topology
 from emodel.mission import diagnose
 from emodel.mission.mission import EXCURSIONS_M, IPOPT_OPTIONS, Mission, Objective, _check_finite, _is_relation
 from emodel.mission.phase import MissionError, _identifier, finite
+from emodel.mission.problem import Problem, Start
 from emodel.mission.result import _STATUS, Result
 
 DESIGN, COUPLED = "the shared design", "several missions"
@@ -57,8 +58,10 @@ class CampaignError(MissionError):
     """A campaign stated wrongly (the message names the mission or the argument)."""
 
 
-class Campaign:
-    """Several missions sharing one pack design (see the module docstring)."""
+class Campaign(Problem):
+    """Several missions sharing one pack design (see the module docstring).  The shared design is held,
+    freed and read exactly as a mission holds its own, and a campaign's warm start is every variable's
+    value, as a mission's is (emodel.mission.problem.Problem)."""
 
     def __init__(self, aircraft, *, name="campaign", NS=None, NP=None, esc_model=None):
         from emodel.params import Aircraft
@@ -86,18 +89,6 @@ class Campaign:
         self.source = name
         if NS is not None or NP is not None:
             self.fix_topology(NS=NS, NP=NP)
-
-    # The shared design is held, freed and read exactly as a mission holds its own
-    # (equal bounds, inside the aircraft's design box), and a campaign's warm start
-    # is every variable's value, as a mission's is.
-    fix_topology = Mission.fix_topology
-    free_topology = Mission.free_topology
-    topology_fixed = Mission.topology_fixed
-    NS = Mission.NS
-    NP = Mission.NP
-    _var_list = Mission._var_list
-    values = Mission.values
-    load_values = Mission.load_values
 
     @classmethod
     def of_mission(cls, ms) -> "Campaign":
@@ -348,6 +339,12 @@ class Campaign:
                 return f"mission {name}: {reason}"
         return None
 
+    @property
+    def default_restarts(self) -> tuple:
+        """The altitude excursions (m) :meth:`solve` starts again from: the climb-and-glide second start
+        when a mission of the campaign takes one (Mission.default_restarts)."""
+        return EXCURSIONS_M if any(ms.default_restarts for ms in self.missions.values()) else ()
+
     def initialize(self, *, excursion=0.0):
         """Every mission from its steady-state guess at the shared design; ``excursion`` (m) seeds
         the climb-and-glide second start of the missions that take one (Mission.solve)."""
@@ -399,21 +396,14 @@ class Campaign:
             self.initialize()
         opts = {**IPOPT_OPTIONS, **(options or {})}
         solver = pyo.SolverFactory("emodel_ipopt")
-        res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
-        best = (res, self.values(), pyo.value(self.model.objective))
-        iterations, runs = res.solver.iterations, 1
-        if restarts is None:
-            restarts = EXCURSIONS_M if any(ms.default_restarts for ms in self.missions.values()) else ()
-        for amplitude in restarts:
-            self.initialize(excursion=amplitude)
-            again = solver.solve(self.model, backend=backend, options=opts, tee=tee)
-            iterations += again.solver.iterations
-            runs += 1
-            value = pyo.value(self.model.objective)
-            if _optimal(again) and (not _optimal(best[0]) or self.objective_info.better(value, best[2])):
-                best = (again, self.values(), value)
-        res, values, _ = best
-        self.load_values(values)
+
+        def run_once():
+            res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
+            return Start(res, self.values(), pyo.value(self.model.objective))
+
+        starts = self.best_of_starts(run_once, self.default_restarts if restarts is None else restarts)
+        res, iterations, runs = starts.best.res, starts.iterations, starts.runs
+        self.load_values(starts.best.values)
         return CampaignResult.from_solve(self, res, iterations, time.perf_counter() - t0, runs)
 
     def _solve_missions(self, t0, **solve_options):
@@ -473,10 +463,6 @@ class Campaign:
 
 def _stem(text) -> str:
     return Path(str(text)).stem
-
-
-def _optimal(res) -> bool:
-    return _STATUS.get(res.solver.termination_condition) == "optimal"
 
 
 @contextlib.contextmanager

@@ -728,8 +728,32 @@ def hamiltonian(result) -> dict:
         off = 0.0 if expected is None else abs(mean - expected) / max(scale, 1e-300)
         entry["mean_error"] = None if expected is None else off
         entry["constant"] = bool(entry["relative_variation"] <= HAMILTONIAN_TOL and off <= STATIONARITY_TOL)
+        settled = _settled_by_halving(result)
+        if not entry["constant"] and off <= STATIONARITY_TOL and settled is not None:
+            # the first-order bound overstates what moving the nodes can gain (a cycle at rate limits:
+            # H jumps at every switch of a limit); the solve on every element halved measured it
+            entry["settled_by_halving"] = settled
+            entry["constant"] = settled["change"] <= HAMILTONIAN_TOL
         out.append(entry)
     return {"ok": all(p["constant"] for p in out) if out else None, "tol": HAMILTONIAN_TOL, "phases": out}
+
+
+def _settled_by_halving(result):
+    """{'change', 'intervals'} of the result's mesh confirmation (every element halved, solved again
+    from the answer: Result.confirm_mesh), or None when there is none."""
+    c = (result.mesh_history or {}).get("confirmation")
+    if c is None or c.get("change") is None:
+        return None
+    return {"change": float(c["change"]), "intervals": c["intervals"]}
+
+
+def variation_only(h) -> bool:
+    """True when the Hamiltonian check ``h`` fails only on the first-order bound of its variation in some
+    phase (its mean as expected, no confirmation by halving yet): what a solve on every element halved
+    can settle (``Mission.solve``)."""
+    return h.get("ok") is False and all(
+        p["constant"] or (p.get("settled_by_halving") is None and (p.get("mean_error") or 0.0) <= STATIONARITY_TOL)
+        for p in h["phases"])
 
 
 # -- all of them ---------------------------------------------------------------------------
@@ -777,7 +801,12 @@ def warnings(checks) -> list[str]:
     h = checks.get("hamiltonian", {})
     if h.get("ok") is False and not c.get("detected"):
         worst = max((p for p in h["phases"] if p["constant"] is False), key=lambda p: p["relative_variation"])
-        if worst["relative_variation"] > h["tol"]:
+        halved = worst.get("settled_by_halving")
+        if halved is not None:
+            out.append(f"the Hamiltonian is not constant in phase {worst['phase']}: halving every element moved the "
+                       f"objective by {100 * halved['change']:.2g} % (tolerance {100 * h['tol']:.2g} %): the optimum "
+                       "is not resolved on this mesh")
+        elif worst["relative_variation"] > h["tol"]:
             out.append(f"the Hamiltonian is not constant in phase {worst['phase']}: moving the mesh nodes could still "
                        f"change the objective by {100 * worst['relative_variation']:.2g} % (to first order): the "
                        "optimum is not resolved (a control switch between nodes, a coarse mesh) or is not an "
@@ -816,9 +845,13 @@ def report_lines(checks) -> list[str]:
         expected = (f"expected {p['expected']:.4g} ({p['expected_basis']})" if p["expected"] is not None
                     else f"expected constant ({p['expected_basis']})")
         verdict = "as expected" if p["constant"] else "NOT as expected"
+        halved = p.get("settled_by_halving")
+        measured = (f"; every element halved ({halved['intervals']} intervals) moved it by "
+                    f"{100 * halved['change']:.2g} %" if halved else "")
         lines.append(f"check       Hamiltonian in phase {p['phase']}: mean {p['mean']:.4g}, {expected}; its variation "
                      f"could still move the objective by {100 * p['relative_variation']:.2g} % "
-                     f"(tolerance {100 * h['tol']:.2g} %): {verdict}")
+                     + ("to first order" if halved else "") + measured
+                     + f" (tolerance {100 * h['tol']:.2g} %): {verdict}")
     lines += mesh_lines(checks.get("mesh"))
     lines += [f"warning     {w}" for w in warnings(checks)]
     return lines

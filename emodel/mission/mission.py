@@ -42,6 +42,7 @@ from emodel.components.pack import declare_topology
 from emodel.dae import mesh
 from emodel.mission import diagnose
 from emodel.mission.phase import MissionError, Phase, _identifier, finite, is_finite
+from emodel.mission.problem import WHOLE_CELLS_TOL, Problem, Start, ended_optimal  # noqa: F401  (WHOLE_CELLS_TOL: re-exported)
 from emodel.mission.result import Result
 from emodel.steady import cruise_point, steady_point
 
@@ -55,10 +56,6 @@ EXCURSIONS_M = (300.0,)
 # measured on 12 feasible bwb6 points it changed no iterate, and it cut the
 # iterations to declare an infeasible climb from 732 to 82 (10 x 4), 1000+ to 54 (6 x 5).
 IPOPT_OPTIONS = {"tol": 1e-8, "max_iter": 1000, "mu_strategy": "adaptive", "expect_infeasible_problem": "yes"}
-
-# A held NS or NP within this of a whole number is that number (branch and bound's integrality
-# tolerance, emodel.studies.campaign_design.INTEGRAL_TOL); farther off, it is not a pack.
-WHOLE_CELLS_TOL = 1e-6
 
 
 
@@ -84,7 +81,7 @@ class Objective:
 AIRCRAFT_RATE_LIMIT = "aircraft_rate_limit_"
 
 
-class Mission:
+class Mission(Problem):
     """A trajectory-optimisation problem over one or more phases.
 
     ``esc_model`` and ``thermal`` (None: as the aircraft has them) are settings of the aircraft
@@ -349,51 +346,6 @@ class Mission:
         self.objective  # noqa: B018
         return self.objective_info.sense
 
-    # -- topology -------------------------------------------------------------
-    @property
-    def NS(self):
-        return self.model.NS
-
-    @property
-    def NP(self):
-        return self.model.NP
-
-    def fix_topology(self, *, NS=None, NP=None):
-        """Fix NS and/or NP at a value (within the design box): they become parameters of
-        the NLP.  (The translation of the free and of the fixed structure are both
-        cached, so relaxed and fixed solves of one mission translate once each; branch and
-        bound pins them instead, ``emodel.solver.pin``: fixed, they stay decision variables
-        held by equal bounds, and one translation serves both.)"""
-        d = self.aircraft.design
-        for var, value, lo, hi, label in ((self.model.NS, NS, d.NS_min, d.NS_max, "NS"),
-                                          (self.model.NP, NP, d.NP_min, d.NP_max, "NP")):
-            if value is None:
-                continue
-            value = finite(value, label)
-            if not (lo <= value <= hi):
-                raise MissionError(f"{label} = {value:g} is outside the design box [{lo}, {hi}] "
-                                   f"of aircraft {self.aircraft.name!r}")
-            if abs(value - round(value)) > WHOLE_CELLS_TOL:
-                raise MissionError(f"{label} = {value:g} is not a whole number of cells; a pack has whole cells "
-                                   "(leave NS, NP unset for the continuous relaxation, as `design` solves it)")
-            value = float(round(value))
-            var.setlb(lo)
-            var.setub(hi)
-            var.fix(value)
-
-    def free_topology(self):
-        """NS and NP free in the design box again."""
-        d = self.aircraft.design
-        for var, lo, hi in ((self.model.NS, d.NS_min, d.NS_max), (self.model.NP, d.NP_min, d.NP_max)):
-            var.unfix()
-            var.setlb(lo)
-            var.setub(hi)
-
-    @property
-    def topology_fixed(self) -> bool:
-        """True when both NS and NP are held at one value (fixed, or equal bounds)."""
-        return all(v.fixed or (v.lb is not None and v.lb == v.ub) for v in (self.model.NS, self.model.NP))
-
     # -- discretisation ---------------------------------------------------------
     def discretize(self):
         """Apply every phase's scheme (once); then the path constraints go on the mesh."""
@@ -633,7 +585,7 @@ class Mission:
             result = self.result_of(outcome)
         else:
             result = self._refined(outcome, settings, backend, options)
-        if check_mesh and result.ok:
+        if result.ok and (check_mesh or (settings.adaptive and _hamiltonian_needs_halving(result))):
             result.confirm_mesh(settings, backend=backend, options=options)
         return result
 
@@ -749,50 +701,32 @@ class Mission:
 
     def _solve_starts(self, backend, options, tee, initialize, restarts, t0, checks_ahead=False,
                       keep_all=False) -> SolveOutcome:
-        """The IPOPT runs of :meth:`solve` (its start, then each restart); the best kept, not yet loaded
-        (``keep_all``: every start's optimum too, in ``starts``)."""
+        """The IPOPT runs of :meth:`solve` (its start, then each restart: Problem.best_of_starts); the
+        best kept, not yet loaded (``keep_all``: every start's optimum too, in ``starts``)."""
         if initialize:
             self.initialize()
         opts = {**IPOPT_OPTIONS, **(options or {})}
         solver = pyo.SolverFactory("emodel_ipopt")
-        res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
-        # the kept optimum's values and its multipliers travel together
-        best = first = (res, self.values(), pyo.value(self.objective), dict(self.model.dual.items()))
-        iterations, runs = res.solver.iterations, 1
-        if restarts is None:
-            restarts = self.default_restarts
-        ahead = self._checks_ahead(first) if checks_ahead and restarts and _ok(res) else None
-        checks = None
-        kept = [first]
-        try:
-            for amplitude in restarts:
-                self.initialize(excursion=amplitude)
-                r2 = solver.solve(self.model, backend=backend, options=opts, tee=tee)
-                iterations += r2.solver.iterations
-                runs += 1
-                v2 = pyo.value(self.objective)
-                this = (r2, self.values(), v2, dict(self.model.dual.items()))
-                if keep_all and _ok(r2):
-                    kept.append(this)
-                if _ok(r2) and (not _ok(best[0]) or self.objective_info.better(v2, best[2])):
-                    best = this
-            if ahead is not None and best is first:
-                checks = ahead.result()
-        finally:
-            if ahead is not None:
-                ahead.stop()
-        res, values, _, duals = best
+
+        def run_once():   # the kept optimum's values and its multipliers travel together
+            res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
+            return Start(res, self.values(), pyo.value(self.objective), dict(self.model.dual.items()))
+
+        starts = self.best_of_starts(run_once, self.default_restarts if restarts is None else restarts,
+                                     ahead=self._checks_ahead if checks_ahead else None)
+        best = starts.best
         seconds = time.perf_counter() - t0
-        starts = [SolveOutcome(r, v, d, r.solver.iterations, 1, seconds) for r, v, _, d in kept] if keep_all else None
-        return SolveOutcome(res, values, duals, iterations, runs, seconds, checks, starts=starts, started=t0)
+        kept = [SolveOutcome(s.res, s.values, s.extra, s.res.solver.iterations, 1, seconds) for s in starts.kept] \
+            if keep_all else None
+        return SolveOutcome(best.res, best.values, best.extra, starts.iterations, starts.runs, seconds, starts.ahead,
+                            starts=kept, started=t0)
 
     def _checks_ahead(self, first):
         """A forked copy computing the checks of the first start's optimum (which the model holds
         now), or None where forking is not safe."""
         from emodel.parallel.processes import in_child
 
-        res, values, _, duals = first
-        outcome = SolveOutcome(res, values, duals, res.solver.iterations, 1, 0.0)
+        outcome = SolveOutcome(first.res, first.values, first.extra, first.res.solver.iterations, 1, 0.0)
         return in_child(lambda: self.result_of(outcome).checks)
 
     def result_of(self, outcome: SolveOutcome) -> Result:
@@ -804,23 +738,6 @@ class Mission:
         if outcome.checks is not None:
             result.set_checks(outcome.checks)
         return result
-
-    # -- warm starts ------------------------------------------------------------
-    def _var_list(self):
-        return list(self.model.component_data_objects(pyo.Var, descend_into=True))
-
-    def values(self) -> np.ndarray:
-        """Every variable's value (model order): a warm start for a neighbouring design point."""
-        return np.array([np.nan if v.value is None else v.value for v in self._var_list()])
-
-    def load_values(self, values):
-        """Set every free variable from :meth:`values` of the same mission (fixed ones stay)."""
-        vars_ = self._var_list()
-        if len(values) != len(vars_):
-            raise ValueError(f"warm start has {len(values)} values, the mission has {len(vars_)} variables")
-        for v, value in zip(vars_, values):
-            if not v.fixed and np.isfinite(value):
-                v.set_value(float(value), skip_validation=True)
 
     # -- teaching ---------------------------------------------------------------
     def describe(self, file=None, *, format="text", nodes=False) -> str:
@@ -899,9 +816,17 @@ def _same_point(a, b) -> bool:
                 and np.all(np.abs(a[both] - b[both]) <= SAME_POINT * np.maximum(1.0, np.abs(a[both]))))
 
 
-def _ok(res):
-    return res.solver.termination_condition in (pyo.TerminationCondition.optimal,
-                                                pyo.TerminationCondition.locallyOptimal)
+_ok = ended_optimal
+
+
+def _hamiltonian_needs_halving(result) -> bool:
+    """True when a refined answer's Hamiltonian check fails only on the first-order bound of its variation:
+    a solve on every element halved measures what moving the nodes can gain (checks.hamiltonian), so the
+    check speaks on that measurement (the loiter's pulse-and-glide at the rate limits: H jumps at every
+    switch of a limit, and the bound overstates)."""
+    from emodel.mission import checks
+
+    return checks.variation_only(result.check("hamiltonian"))
 
 
 def _is_relation(expr) -> bool:

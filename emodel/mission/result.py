@@ -308,6 +308,8 @@ class Result:
         base = self._mesh or {"mode": settings.mode, "converged": None, "reason": "", "tol": settings.tol,
                               "objective_tol": settings.objective_tol, "passes": []}
         self._mesh = {**base, "confirmation": entry}
+        if self._checks:   # the Hamiltonian's verdict reads the confirmation (checks.hamiltonian)
+            self._checks.pop("hamiltonian", None)
 
     def costates(self):
         """The multipliers of the dynamics as costates, and the Hamiltonian, at every

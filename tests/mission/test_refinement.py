@@ -237,3 +237,28 @@ def test_refining_a_result_whose_model_was_solved_since_starts_from_that_result(
     ms.fix_topology(NS=11, NP=7)
     ms.solve(mesh="fixed", restarts=())   # the model now holds another design's trajectory
     assert refine(first, settings).summary["objective"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_hamiltonian_check_speaks_on_the_halved_mesh_when_its_first_order_bound_is_all_it_has():
+    """max_range on 10 intervals: its Hamiltonian fails on the first-order bound of its variation alone
+    (its mean is the expected 0).  With a solve on every element halved on record, the verdict is that
+    measurement against the tolerance (the rule of checks.hamiltonian, fed both sides of it), and the
+    report and the warning say which number spoke."""
+    from emodel.mission import checks
+
+    r = build_mission("max_range", AC, NS=12, NP=16, nfe=10).solve(mesh="fixed", restarts=())
+    h = r.check("hamiltonian")
+    assert checks.variation_only(h)
+    for change, verdict in ((2e-5, True), (0.05, False)):
+        r.set_mesh_check({"mode": "fixed", "tol": 1e-3, "objective_tol": 2e-4, "passes": [],
+                          "confirmation": {"intervals": 20, "objective": 1.0, "change": change, "settled": None,
+                                           "status": "optimal"}})
+        r._checks.pop("hamiltonian")
+        h = r.check("hamiltonian")
+        phase = h["phases"][0]
+        assert phase["settled_by_halving"] == {"change": change, "intervals": 20} and phase["constant"] is verdict
+        assert h["ok"] is verdict and not checks.variation_only(h)
+        text = r.report()
+        assert f"every element halved (20 intervals) moved it by {100 * change:.2g} %" in text
+        said = " ".join(checks.warnings({**r.checks, "chattering": {"detected": False}}))   # (this mesh chatters too)
+        assert ("halving every element moved the objective by 5 %" in said) is (not verdict)
