@@ -102,7 +102,8 @@ def cmd_campaign(args):
         return _campaign_cells(args, build, ac, cells, limits, title=probe.model.name)
     with cluster(args) as workers:
         out = campaign_design(limited(build, ac, limits), backend=args.backend, limits=limits,
-                              progress=not args.no_progress, keep_on_interrupt=True, jobs=workers or 1)
+                              progress=not args.no_progress, keep_on_interrupt=True, jobs=workers or 1,
+                              rebuild=lambda aircraft: limited(build, aircraft, limits))
     result = out["result"]
     study_notes(out, args, ac, compared="the designs")
     emit(json.dumps(out["json"]) if args.json else out["report"])

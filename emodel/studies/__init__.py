@@ -8,6 +8,8 @@ handed a mission's or a campaign's solves.
 - :mod:`~emodel.studies.cells`: the cell as a choice, the best (cell, NS, NP);
 - :mod:`~emodel.studies.pareto`: the Pareto front of two missions over integer designs;
 - :mod:`~emodel.studies.pack_limits`: pack limits (mass, voltage, cells) turned into a cell's box;
+- :mod:`~emodel.studies.thermal`: what the cells' temperature limit did to a study's design (each
+  study against itself with the temperature not modelled);
 - :mod:`~emodel.studies.mission_sweep`: a mission's response surface over NS x NP;
 - :mod:`~emodel.studies.findings`: the paper's measures on response surfaces;
 - :mod:`~emodel.studies.bonmin`: an independent MINLP cross-check (CasADi's Bonmin);

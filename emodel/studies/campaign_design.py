@@ -17,6 +17,7 @@ from emodel.search.bnb import NodeResult
 from emodel.studies.design import DesignProblem, integer_design, node_result, relaxed_design, solve_fixed
 from emodel.studies.pack_limits import PackLimits
 from emodel.studies.reports import campaign_design_report
+from emodel.studies.thermal import study_without, thermal_design
 
 
 INTEGRAL_TOL = 1e-6    # branch and bound's integrality tolerance (bnb.branch_and_bound's default)
@@ -199,7 +200,7 @@ def set_references(campaign, *, backend=None, limits=None, progress=False, jobs=
 
 
 def campaign_design(campaign, *, backend=None, limits=None, progress=False, enumerate_all=False,
-                    keep_on_interrupt=False, jobs=1):
+                    keep_on_interrupt=False, jobs=1, rebuild=None):
     """The integer design of a campaign: for a weighted objective without references, first each
     mission's own integer optimum (its reference r_i, ``set_references``); then the campaign's integer
     optimum and its solution there.  Returns a dict: 'json', 'report', 'bnb', 'result'
@@ -209,7 +210,13 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
     the references, the references found (nothing of the campaign searched); during the solve at the
     design found, that design without its trajectory (``json['interrupted_in']`` says which).
     ``jobs``: where the point solves run (a number, or an ``emodel.studies.cluster`` Cluster, which
-    takes the missions' own solves; a campaign's point solves run here)."""
+    takes the missions' own solves; a campaign's point solves run here).
+
+    A campaign whose aircraft models the cells' temperature: ``rebuild(aircraft)``, the same campaign
+    built for another aircraft (as ``campaign`` was built for its own), is designed on the aircraft
+    without the temperature (references included), and ``json['thermal']`` says whether the limit
+    binds at the design and what the campaign chose without it (emodel.studies.thermal; without
+    ``rebuild`` it says it compared nothing)."""
     limits = limits or PackLimits()
     try:
         references, effort = set_references(campaign, backend=backend, limits=limits, progress=progress, jobs=jobs)
@@ -250,8 +257,27 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
     warnings = result.warnings() if result is not None else []
     if result is not None and out["integer"] is not None:
         out["integer"]["warnings"] = warnings
+    if campaign.aircraft.thermal_enabled and result is not None and result.ok and not interrupted:
+        out["thermal"] = _thermal(out, result, rebuild, backend=backend, limits=limits, enumerate_all=enumerate_all,
+                                  keep_on_interrupt=keep_on_interrupt, jobs=jobs)
     report = campaign_design_report(out, result.report() if result is not None else None, warnings)
     return {"json": out, "report": report, "bnb": bnb, "result": result, "references": references}
+
+
+def _thermal(out, result, rebuild, **options):
+    """campaign_design's ``thermal`` entry: the design's ``result`` against the same campaign designed
+    on the aircraft without the temperature (``rebuild``; emodel.studies.thermal)."""
+    def entry(j):
+        i = j["integer"] or {"NS": None, "NP": None, "objective": {"value": None}}
+        return {**{k: i.get(k) for k in ("NS", "NP", "objective", "missions")}, "status": j["status"],
+                "references": {n: r["value"] for n, r in j["references"].items()}}
+
+    if rebuild is None:
+        return thermal_design(result, entry(out), None, missing="campaign_design was not given rebuild=, so the "
+                              "campaign could not be built again without the temperature")
+    without = study_without(lambda aircraft: campaign_design(rebuild(aircraft), **options), result.campaign.aircraft)
+    return thermal_design(result, entry(out), without and entry(without["json"]),
+                          ipopt_runs=without and without["json"]["effort"]["ipopt_runs"])
 
 
 def _outline(campaign, limits, status, references, effort, interrupted, stage):

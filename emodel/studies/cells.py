@@ -33,6 +33,7 @@ from emodel.studies.campaign_design import (
 from emodel.studies.design import CERTIFICATE, FREED, freed_relaxations, integer_design, node_result, solve_fixed
 from emodel.studies.pack_limits import PackLimits
 from emodel.studies.reports import cells_report
+from emodel.studies.thermal import study_without, temperature, thermal_design
 
 # A relaxed estimate of this NLP can fall short of its own cell's integer optimum: range over NS is
 # bumpy (climb-and-glide), and the relaxation settles in the nearest hump.  The largest shortfall
@@ -115,7 +116,62 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
     aircraft (its mesh chosen), ``cells`` are catalogue names or Cells.  A cell is pruned when its
     relaxed estimate is worse than the best integer objective so far by more than ``prune_margin``
     (relative): a heuristic (module docstring).  Returns a dict with 'json', 'report' and 'entries' (one CellEntry per cell, best
-    first).  ``jobs``: point solves side by side (see emodel.parallel.forked; the same results)."""
+    first).  ``jobs``: point solves side by side (see emodel.parallel.forked; the same results).
+
+    An ``aircraft`` that models the cells' temperature: the same search runs again without it, and
+    ``json['thermal']`` says whether the limit binds at the chosen design and what the search chose
+    without it (emodel.studies.thermal)."""
+    def search(aircraft):
+        return _search_cells(build, aircraft, cells, limits=limits, backend=backend, prune=prune,
+                             prune_margin=prune_margin, progress=progress, jobs=jobs)
+
+    out = search(aircraft)
+    chosen = next((e for e in out["entries"] if e.status == "chosen"), None)
+    if aircraft.thermal_enabled and _complete(out["json"]):
+        without = study_without(search, aircraft)
+        _add_thermal(out, chosen.problem.result_at(chosen.bnb.point), without)
+        out["report"] = cells_report(out["json"])
+    return out
+
+
+def _each_cell_temperature(out):
+    """Each cell's integer optimum's hottest cell (``json['cells'][i]['thermal']``: T_cell_max, on_limit),
+    read off the solves the search made."""
+    rows = {r["cell"]: r for r in out["json"]["cells"]}
+    for e in out["entries"]:
+        if e.objective is not None:
+            t = temperature(e.problem.result_at(e.bnb.point))
+            rows[e.cell.name]["thermal"] = {"T_cell_max": t["T_cell_max"], "on_limit": t["on_limit"]}
+
+
+def _complete(j) -> bool:
+    """A search over cells that chose a design and was not interrupted."""
+    return j["chosen"] is not None and not j["interrupted"] and not j.get("interrupted_in")
+
+
+def _add_thermal(out, result, without):
+    """``out['json']['thermal']``: the chosen design's ``result`` against ``without``, the same study's
+    answer on the aircraft without the temperature (or None: interrupted)."""
+    def entry(j):
+        if j["chosen"] is None:
+            return {"cell": None, "NS": None, "NP": None, "objective": {"value": None},
+                    "status": "no cell has a feasible integer design"}
+        c = j["chosen"]
+        design = {"cell": c["cell"], "NS": c["NS"], "NP": c["NP"], "objective": c["objective"], "status": "chosen"}
+        if "campaign" in c:   # a campaign's: each mission's own objective, and its references
+            design["missions"] = c["campaign"]["missions"]
+        if j.get("references"):
+            design["references"] = {n: r["value"] for n, r in j["references"].items() if n != "cell"}
+        return design
+
+    j = out["json"]
+    j["thermal"] = thermal_design(result, entry(j), without and entry(without["json"]),
+                                  ipopt_runs=without and without["json"]["effort"]["ipopt_runs"])
+    _each_cell_temperature(out)
+
+
+def _search_cells(build, aircraft, cells, *, limits, backend, prune, prune_margin, progress, jobs):
+    """design_cells' search on ``aircraft`` as it is (with or without the temperature)."""
     from emodel.params import load_cell
 
     limits = limits or PackLimits()
@@ -229,7 +285,22 @@ def design_campaign_cells(build, aircraft, cells, *, limits=None, backend=None, 
     (``json['chosen']['campaign']``) and the references, its 'report' with that solution's, and 'result':
     the chosen design's CampaignResult (None when no cell has a design).  Ctrl-C in the references:
     those found, no cell searched; in the solve at the chosen design: the design, no solution there
-    (``json['interrupted_in']`` says which)."""
+    (``json['interrupted_in']`` says which).  An ``aircraft`` that models the cells' temperature: as
+    :func:`design_cells`, the whole study (references included) again without it."""
+    def study(aircraft):
+        return _campaign_cells(build, aircraft, cells, limits=limits, backend=backend, prune=prune,
+                               progress=progress, jobs=jobs)
+
+    out = study(aircraft)
+    if aircraft.thermal_enabled and out["result"] is not None and _complete(out["json"]):
+        _add_thermal(out, out["result"], study_without(study, aircraft))
+    out["report"] = cells_report(out["json"]) + "".join(f"\n\n{part}" for part in out.pop("solution_report"))
+    return out
+
+
+def _campaign_cells(build, aircraft, cells, *, limits, backend, prune, progress, jobs):
+    """design_campaign_cells' study on ``aircraft`` as it is; the report's parts after the search's
+    (the solution's or the interruption's) in 'solution_report'."""
     limits = limits or PackLimits()
     own = limited(build, aircraft, limits)
     try:
@@ -241,7 +312,7 @@ def design_campaign_cells(build, aircraft, cells, *, limits=None, backend=None, 
              "interrupted": [getattr(c, "name", c) for c in cells], "interrupted_in": "the references",
              "references": {"cell": aircraft.cell.name, **stop.references}, "references_pending": stop.pending,
              "cells": [], "chosen": None}
-        return {"json": j, "report": cells_report(j), "entries": [], "result": None}
+        return {"json": j, "entries": [], "result": None, "solution_report": []}
 
     def build_referenced(aircraft):
         campaign = build(aircraft)
@@ -249,22 +320,22 @@ def design_campaign_cells(build, aircraft, cells, *, limits=None, backend=None, 
             campaign.set_reference(name, r["value"])
         return campaign
 
-    out = design_cells(build_referenced, aircraft, cells, limits=limits, backend=backend, prune=prune,
-                       progress=progress, jobs=jobs)
+    out = _search_cells(build_referenced, aircraft, cells, limits=limits, backend=backend, prune=prune,
+                        prune_margin=PRUNE_MARGIN, progress=progress, jobs=jobs)
     if references:
         out["json"]["references"] = {"cell": aircraft.cell.name, **references}
     chosen = next((e for e in out["entries"] if e.status == "chosen"), None)
-    out["result"] = None
+    out["result"], out["solution_report"] = None, []
     if chosen is not None:
         try:
             result, _ = solve_fixed(chosen.problem.ms, chosen.bnb.point["NS"], chosen.bnb.point["NP"], backend=backend)
         except KeyboardInterrupt:
             out["json"]["interrupted_in"] = "the solve at the chosen design"
-            out["report"] += ("\n\nINTERRUPTED (Ctrl-C) while the campaign was solved at the chosen design: the "
-                              "design is the search's; no solution there (trajectories, checks)")
+            out["solution_report"].append("INTERRUPTED (Ctrl-C) while the campaign was solved at the chosen design: "
+                                          "the design is the search's; no solution there (trajectories, checks)")
             return out
         out["json"]["chosen"]["campaign"] = result.as_dict()
-        out["report"] += "\n\n" + result.report()
+        out["solution_report"].append(result.report())
         out["result"] = result
     return out
 

@@ -565,11 +565,13 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
                 "relaxed": relaxed_json, "integer": integer_json, "bound": bound_json, "effort": effort,
                 "interrupted": interrupted}
     if ms.thermal and not interrupted:   # what the cells' temperature limit did (docs/MODEL.md s.12)
-        from emodel.studies.thermal import thermal_design
+        from emodel.studies.thermal import study_without, thermal_design
 
-        without = design(mission, ac.with_thermal(False), nfe=nfe, scheme=scheme, ncp=ncp, backend=backend,
-                         esc_model=esc_model, progress=False, jobs=jobs, mesh=mesh, mesh_tol=mesh_tol)
-        out_json["thermal"] = thermal_design(integer_result, integer_json, without["json"]["integer"])
+        without = study_without(lambda aircraft: design(mission, aircraft, nfe=nfe, scheme=scheme, ncp=ncp,
+                                                        backend=backend, esc_model=esc_model, progress=False,
+                                                        jobs=jobs, mesh=mesh, mesh_tol=mesh_tol), ac)
+        out_json["thermal"] = thermal_design(integer_result, integer_json, without and without["json"]["integer"],
+                                             ipopt_runs=without and without["json"]["effort"]["ipopt_runs"])
     report = design_report(out_json, integer_result.warnings() if integer_result is not None else [])
     if plot and not interrupted:
         from emodel.mission.plots import plot_trajectories

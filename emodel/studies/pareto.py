@@ -37,6 +37,7 @@ from emodel.studies.campaign_design import TargetProblem, relaxed_estimate, stan
 from emodel.studies.design import CERTIFICATE, integer_design
 from emodel.studies.pack_limits import PackLimits
 from emodel.studies.reports import pareto_report
+from emodel.studies.thermal import COMPARED, INTERRUPTED, study_without, temperature, thermal_design
 
 PARETO_RTOL = 1e-5     # the next level asks B to improve by this much (relative): closer B values are one
 MAX_LEVELS = 100       # a guard: a front of more points than this is cut, and the result says so
@@ -252,7 +253,63 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
     """The front of ``missions`` = (A, B), ready names or mission files, over integer designs of
     ``aircraft`` (and over ``cells``, catalogue names, if given).  Returns a dict with 'json', 'report'
     and 'fronts' ({cell name: CellFront}).  ``jobs``: where the missions' own point solves run (a
-    number, or an ``emodel.studies.cluster`` Cluster; the same results)."""
+    number, or an ``emodel.studies.cluster`` Cluster; the same results).
+
+    An ``aircraft`` that models the cells' temperature: each front design says where its hottest cell
+    is (``front[i]['thermal']``, mission by mission), and the same front search runs again on the
+    aircraft without the temperature, so that ``json['thermal']`` can compare the two fronts: each
+    end (each mission's best design both fly) with and without the limit, and the designs only the
+    front without it has.  That second search costs about as much as the first (the report says how
+    much)."""
+    def search(aircraft):
+        return _search(aircraft, missions, cells=cells, nfe=nfe, scheme=scheme, ncp=ncp, esc_model=esc_model,
+                       backend=backend, limits=limits, prune=prune, progress=progress, rtol=rtol, jobs=jobs)
+
+    out = search(aircraft)
+    j = out["json"]
+    if aircraft.thermal_enabled and j["front"] and not j["interrupted"]:
+        _add_thermal(j, out["fronts"], study_without(search, aircraft))
+        out["report"] = pareto_report(j, MAX_LEVELS)
+    return out
+
+
+def _add_thermal(j, fronts, without):
+    """``j``'s thermal entries (see pareto_front): each front design's hottest cell, read off the missions'
+    solves at it, and the comparison with ``without``, the front search's answer without the temperature
+    (None: interrupted)."""
+    names = [m["name"] for m in j["missions"]]
+    for p in j["front"]:
+        scorers = fronts[p["cell"]].scorers
+        design = {"NS": p["NS"], "NP": p["NP"]}
+        p["thermal"] = temperature({name: scorer.result_at(design) for name, scorer in zip(names, scorers.values())})
+    binds = [p for p in j["front"] if p["thermal"]["on_limit"]]
+    t = {"limit": j["front"][0]["thermal"]["limit"], "compared": COMPARED,
+         "binds_at": [{"cell": p["cell"], "NS": p["NS"], "NP": p["NP"],
+                       "missions": [n for n, m in p["thermal"]["missions"].items() if m["on_limit"]]} for p in binds],
+         "T_cell_max": max(p["thermal"]["T_cell_max"] for p in j["front"]), "ends": {}, "front_without": None,
+         "only_without": None, "ipopt_runs_without": None}
+    if without is None:
+        t["not_compared"] = INTERRUPTED
+    else:
+        w = without["json"]
+        t["front_without"] = [{k: p[k] for k in ("cell", "NS", "NP", "objectives")} for p in w["front"]]
+        t["ipopt_runs_without"] = w["effort"]["ipopt_runs"]
+        designs = {(p["cell"], p["NS"], p["NP"]) for p in j["front"]}
+        t["only_without"] = [p for p in t["front_without"] if (p["cell"], p["NS"], p["NP"]) not in designs]
+    for name, end in j["ends"].items():
+        here = {"cell": end["cell"], "NS": end["NS"], "NP": end["NP"], "objective": end["objectives"][name]}
+        other = None
+        if without is not None:
+            e = without["json"]["ends"].get(name)
+            other = {"cell": e["cell"], "NS": e["NS"], "NP": e["NP"], "objective": e["objectives"][name]} if e else \
+                {"cell": None, "NS": None, "NP": None, "objective": {"value": None}, "status": "no design both fly"}
+        scorers = fronts[end["cell"]].scorers
+        results = {n: s.result_at({"NS": end["NS"], "NP": end["NP"]}) for n, s in zip(names, scorers.values())}
+        t["ends"][name] = thermal_design(results, here, other)
+    j["thermal"] = t
+
+def _search(aircraft, missions, *, cells, nfe, scheme, ncp, esc_model, backend, limits, prune, progress, rtol, jobs):
+    """pareto_front's search on ``aircraft`` as it is (with or without the temperature)."""
     from emodel.params import load_cell
 
     if len(missions) != 2 or missions[0] == missions[1]:

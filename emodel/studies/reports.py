@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+from emodel.studies.thermal import thermal_lines, without_lines
+
 # the report's first line after Ctrl-C (design, campaign_design)
 INTERRUPTED = ("INTERRUPTED (Ctrl-C): the search stopped before it finished: the integer design below is the best "
                "found so far, not shown to be the integer optimum")
@@ -46,8 +48,6 @@ def design_report(j, warnings=()):
         lines.append(f"gap: {100 * b['gap']:.3g} % between the relaxed and the integer optimum (the price of "
                      "integrality); not a certified bound: the trajectory NLP is nonconvex (local optima)")
     if j.get("thermal"):
-        from emodel.studies.thermal import thermal_lines
-
         lines += thermal_lines(j["thermal"], o)
     m = j.get("mesh") or {}
     final = m.get("final")
@@ -96,6 +96,8 @@ def campaign_design_report(j, solution=None, warnings=()):
         report = f"campaign {name}: no integer design found before the interruption"
     if j["interrupted"]:
         report = f"{INTERRUPTED}\n{report}" if stage in (None, "the search") else f"INTERRUPTED (Ctrl-C)\n{report}"
+    if j.get("thermal"):
+        report += "".join(f"\n{line}" for line in thermal_lines(j["thermal"], o, "the integer design"))
     e = j["effort"]
     report += (f"\neffort: {e['ipopt_runs']} IPOPT runs in {e['solves']} solves "
                f"({e['branch_and_bound_solves']} in branch and bound)")
@@ -175,6 +177,14 @@ def cells_report(j):
     at = [row["limit"] for row in c["limits"] if row["at_limit"] and not row["binds"]]
     lines.append("binding limit: " + (", ".join(binds) if binds else "none (the relaxed optimum is inside every limit)")
                  + (f"; at the limit but not pressing on it: {', '.join(at)}" if at else ""))
+    if j.get("thermal"):
+        lines += thermal_lines(j["thermal"], o, "the chosen design")
+        each = [r for r in j["cells"] if r.get("thermal")]
+        if len(each) > 1:
+            lines.append("the hottest cell of each cell's integer optimum: " + ", ".join(
+                f"{r['cell']} {r['integer']['NS']} x {r['integer']['NP']} "
+                + ("on the limit" if r["thermal"]["on_limit"] else f"{r['thermal']['T_cell_max'] - 273.15:.2f} C")
+                for r in each))
     if j["pruning"]["pruned"]:
         lines.append(f"pruned without branch and bound: {', '.join(j['pruning']['pruned'])} ({j['pruning']['rule']})")
     e = j["effort"]
@@ -224,17 +234,20 @@ def pareto_report(j, max_levels):
     """The report of :func:`~emodel.studies.pareto.pareto_front` from its JSON (``max_levels``: where a
     cell's front is cut)."""
     a, b = j["missions"]
+    t = j.get("thermal")
     lines = [f"Pareto front on {j['aircraft']} ({j['esc_model']} ESC model): {a['objective']['sense']} "
              f"{a['objective']['name']} ({a['name']}) against {b['objective']['sense']} {b['objective']['name']} "
              f"({b['name']}) over integer designs", "",
-             f"| cell | NS x NP | {a['name']} [{a['objective']['units']}] | {b['name']} [{b['objective']['units']}] | end |",
-             "|---|---|---|---|---|"]
+             f"| cell | NS x NP | {a['name']} [{a['objective']['units']}] | {b['name']} [{b['objective']['units']}] | end |"
+             + (" hottest cell |" if t else ""),
+             "|---|---|---|---|---|" + ("---|" if t else "")]
     if j.get("interrupted"):
         lines[2:2] = [_pareto_interrupted(j), ""]
     for p in j["front"]:
         end = [n for n, e in j["ends"].items() if e is p]
         lines.append(f"| {p['cell']} | {p['NS']} x {p['NP']} | {p['objectives'][a['name']]['value']:.6g} | "
-                     f"{p['objectives'][b['name']]['value']:.6g} | {', '.join(_end_label(j, n) for n in end)} |")
+                     f"{p['objectives'][b['name']]['value']:.6g} | {', '.join(_end_label(j, n) for n in end)} |"
+                     + (f" {_hottest(p['thermal'])} |" if t else ""))
     lines.append("")
     if j.get("interrupted") and j["front"]:
         lines.append(f"{len(j['front'])} non-dominated design(s) found before the interruption; the ends are the "
@@ -270,6 +283,37 @@ def pareto_report(j, max_levels):
             lines.append(f"cell {c['cell']}: front cut at {max_levels} levels")
         elif c.get("why_empty"):
             lines.append(f"cell {c['cell']}: no design both missions fly: {c['why_empty']}")
+    if t:
+        lines += _pareto_thermal(j, t)
     e = j["effort"]
     lines.append(f"effort: {e['nlp_solves']} NLP solves, {e['ipopt_runs']} IPOPT runs")
     return "\n".join(lines)
+
+
+def _hottest(t):
+    """A front design's hottest cell, in the table: on the limit (in which mission) or its temperature."""
+    if t["on_limit"]:
+        return "on the limit (" + ", ".join(n for n, m in t["missions"].items() if m["on_limit"]) + ")"
+    return f"{t['T_cell_max'] - 273.15:.2f} C"
+
+
+def _pareto_thermal(j, t):
+    """The thermal lines of a Pareto report: where on the front the limit binds, each end against the
+    front without the limit, and the designs only that front has."""
+    binds = ", ".join(f"{p['cell']} {p['NS']} x {p['NP']} ({', '.join(p['missions'])})" for p in t["binds_at"])
+    lines = [f"thermal limit {t['limit']['text']}: "
+             + (f"binds at {len(t['binds_at'])} of the {len(j['front'])} front designs: {binds}" if t["binds_at"] else
+                f"not reached at any front design (the hottest cell: {t['T_cell_max'] - 273.15:.2f} C)")]
+    objectives = {m["name"]: m["objective"] for m in j["missions"]}
+    for name, end in t["ends"].items():
+        best = j["ends"][name]
+        lines += without_lines(end, objectives[name], f"best {name} ({best['cell']} {best['NS']} x {best['NP']} with "
+                                                      "the limit) without the thermal limit")
+    if t["front_without"] is not None:
+        only = t["only_without"]
+        n = len(t["front_without"])
+        lines.append(f"the front without the thermal limit (the same search, temperature not modelled; "
+                     f"{t['ipopt_runs_without']} IPOPT runs more): {n} design{'s' if n != 1 else ''}"
+                     + (", of which only there: " + ", ".join(f"{p['cell']} {p['NS']} x {p['NP']}" for p in only)
+                        if only else ", on this front too" if n == 1 else ", each on this front too"))
+    return lines
