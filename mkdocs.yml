@@ -80,6 +80,7 @@ nav:
       - tutorials/09_payload_drop.md
       - tutorials/10_wind.md
       - tutorials/11_user_state.md
+      - tutorials/12_hot_pack.md
       - Solutions:
           - tutorials/solutions/01_ocp_to_nlp.md
           - tutorials/solutions/02_point_mass.md
@@ -92,6 +93,7 @@ nav:
           - tutorials/solutions/09_payload_drop.md
           - tutorials/solutions/10_wind.md
           - tutorials/solutions/11_user_state.md
+          - tutorials/solutions/12_hot_pack.md
   - User guide:
       - guide/aircraft.md
       - guide/missions.md

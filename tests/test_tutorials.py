@@ -49,7 +49,9 @@ SLOW = {"05_transcriptions", "06_duals_costates", "07_topology", "08_your_missio
         "solutions/02_point_mass", "solutions/04_max_range", "solutions/06_duals_costates",
         "solutions/07_topology", "solutions/08_your_mission",
         # 33-45 s each under load: their tutorials stay in the default suite
-        "solutions/09_payload_drop", "solutions/10_wind", "solutions/11_user_state"}
+        "solutions/09_payload_drop", "solutions/10_wind", "solutions/11_user_state",
+        # 12: 72 s wall under load ~6 (24 s of CPU), in the default suite; its solutions 20 s of CPU
+        "solutions/12_hot_pack"}
 
 
 # name -> (what the text claims, the check on the notebook's namespace)
@@ -116,6 +118,19 @@ CLAIMS = {
          lambda ns: ns["np"].ptp(ns["leg"].h) < 1e-6 and ns["leg"].V.min() > 18 - 1e-6),
         ("design beats 10 x 6 with a gap under 2 %",
          lambda ns: ns["energy_best"] < ns["energy_10x6"] and ns["job"]["json"]["bound"]["gap"] < 0.02),
+    ],
+    "12_hot_pack": [
+        ("at 12 x 16 the limit (the catalogue's 60 C) binds only on the hot day with the sealed, soaked bay; "
+         "every answer refined and without warnings",
+         lambda ns: any(line.startswith("cell temperature") for line in ns["hot"].active)
+         and all(r.trajectory.T_cell.max() < 333.15 - 10.0 for r in ns["cool"])
+         and not any(r.warnings() for r in ns["climbs"].values())),
+        ("the trapezoid of the net heat is m_C c_p (T(t_f) - T(t0)) (the trapezoidal defects, exactly)",
+         lambda ns: abs(ns["net"] - ns["stored"]) < 1e-6 * abs(ns["stored"])),
+        ("design under the limit: 9 x 16 on the limit, 12 x 16 without it, 15-25 % worse",
+         lambda ns: ns["thermal"]["on_limit"] and (ns["integer"]["NS"], ns["integer"]["NP"]) == (9, 16)
+         and (ns["thermal"]["without"]["NS"], ns["thermal"]["without"]["NP"]) == (12, 16)
+         and 15 < ns["thermal"]["objective_change_percent"] < 25),
     ],
 }
 

@@ -131,8 +131,9 @@ def _reached(t, design):
         where = f" in {', '.join(hot)}" if t["on_limit"] else \
             f" in {max(t['missions'], key=lambda n: t['missions'][n]['T_cell_max'])}"
     if t["on_limit"]:
+        nodes = t["nodes_on_limit"]
         return (f"thermal limit binds: {t['limit']['text']}, {design}'s cells reach it ({celsius(t['T_cell_max'])} "
-                f"at {t['nodes_on_limit']} nodes{where})")
+                f"at {nodes} node{'s' if nodes != 1 else ''}{where})")
     return f"thermal limit: {t['limit']['text']}, not reached (the hottest cell: {celsius(t['T_cell_max'])}{where})"
 
 
@@ -150,8 +151,14 @@ def without_lines(t, objective, label="without the thermal limit") -> list[str]:
         return [f"{label}: not compared ({t['not_compared']})"]
     if w["NS"] is None:
         return [f"{label}: no integer design ({w['status']})"]
-    change = (f"; with the limit {t['objective']:.6g} ({t['objective_change_percent']:+.3g} %)"
-              if t["objective_change_percent"] is not None else "")
+    change = ""
+    if t["objective_change_percent"] is not None:
+        change = f"; with the limit {t['objective']:.6g} ({t['objective_change_percent']:+.3g} %"
+        better = t["objective"] > w["objective"] if objective["sense"] == "max" else t["objective"] < w["objective"]
+        if better and not t.get("references"):   # a weighted objective's references say why (below)
+            change += (": better, as the two models differ by more than the limit: with the temperature R_B is "
+                       "R_B(T), below its 25 C value in a warm cell")
+        change += ")"
     cell = f"{w['cell']}, " if w.get("cell") else ""
     lines = [f"{label} (temperature not modelled): {cell}NS = {w['NS']}, NP = {w['NP']}, "
              f"{objective['name']} = {w['objective']:.6g} {objective['units']}"

@@ -120,7 +120,8 @@ def test_campaign_names_the_mission_on_the_limit_and_each_missions_change(tmp_pa
         assert t["missions"][mission]["T_cell_max"] == pytest.approx(hottest, abs=1e-4)
         assert t["missions"][mission]["on_limit"] == on_limit(hottest, "NCR18650B") == (mission == "hot_climb")
     assert f"thermal limit binds: {LIMIT_TEXT}, the integer design's cells reach it" in out["report"]
-    assert f"at {t['nodes_on_limit']} nodes in hot_climb)" in out["report"] and t["nodes_on_limit"] >= 1
+    nodes = t["nodes_on_limit"]
+    assert nodes >= 1 and f"at {nodes} node{'s' if nodes != 1 else ''} in hot_climb)" in out["report"]
     assert "without the thermal limit (temperature not modelled): NS = 11, NP = 16" in out["report"]
     assert "each study's own references" in out["report"]
     unbuilt = campaign_design(rebuild(HOT))["json"]["thermal"]   # no rebuild: says so, compares nothing
