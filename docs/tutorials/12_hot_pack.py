@@ -136,11 +136,19 @@ print(f"on the hot day the climb takes {slower:.1f} times as long")
 
 # %%
 df = hot.trajectory
-net = np.trapezoid(df.P_loss - df.heat_to_air, df.t)              # J per cell
+
+
+def trapezoid(y, t):
+    """The trapezoidal rule over the nodes, the scheme's own quadrature."""
+    y, t = np.asarray(y), np.asarray(t)
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+made, to_air = trapezoid(df.P_loss, df.t), trapezoid(df.heat_to_air, df.t)      # J per cell
+net = trapezoid(df.P_loss - df.heat_to_air, df.t)
 stored = heat_capacity * (df.T_cell.iloc[-1] - df.T_cell.iloc[0])
-print(f"per cell: {np.trapezoid(df.P_loss, df.t):.1f} J made, {np.trapezoid(df.heat_to_air, df.t):.1f} J to the "
-      f"air, {net:.3f} J kept; m_C c_p dT = {stored:.3f} J")
-assert abs(net - stored) < 1e-6 * np.trapezoid(df.P_loss, df.t)
+print(f"per cell: {made:.1f} J made, {to_air:.1f} J to the air, {net:.3f} J kept; m_C c_p dT = {stored:.3f} J")
+assert abs(net - stored) < 1e-6 * made
 print(f"R_T from {df.R_T.iloc[0] * 1e3:.1f} to {df.R_T.iloc[-1] * 1e3:.1f} mOhm "
       f"(R_internal {cell.R_internal * 1e3:.1f} mOhm at 25 C)")
 

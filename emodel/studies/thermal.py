@@ -24,6 +24,7 @@ __all__ = ["thermal_design", "thermal_lines", "temperature", "study_without", "c
 # within about 1e-6 K of it; 1e-3 K also takes a bound met only to the solver's tolerance.
 ON_LIMIT_K = 1e-3
 COMPARED = "the same study with the cells' temperature not modelled (Aircraft.with_thermal(False))"
+INTERRUPTED = "the study without it was interrupted (Ctrl-C)"   # why nothing was compared
 
 
 def _temperature_limit(result):
@@ -85,9 +86,6 @@ def _design(entry) -> tuple:
     return tuple(entry.get(k) for k in ("cell", "NS", "NP"))
 
 
-INTERRUPTED = "the study without it was interrupted (Ctrl-C)"
-
-
 def thermal_design(result, here, without, missing=INTERRUPTED, ipopt_runs=None) -> dict:
     """The thermal part of a study's JSON: :func:`temperature` of ``result`` (the chosen design's
     Result or CampaignResult) and ``without``, the design the same study chose on the aircraft with the
@@ -124,7 +122,7 @@ def _percent(here, before):
 def _reached(t, design):
     """The line that says whether the limit binds at ``design`` (the study's name for it)."""
     if t["limit"] is None:
-        return f"thermal limit: no {design} to look at"
+        return f"thermal limit: not looked at ({design} has no solved trajectory)"
     where = ""
     if t.get("missions") and len(t["missions"]) > 1:
         hot = [name for name, m in t["missions"].items() if m["on_limit"]]

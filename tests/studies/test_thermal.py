@@ -23,7 +23,7 @@ from emodel.mission.library import build_mission
 from emodel.studies.campaign_design import campaign_design
 from emodel.studies.cells import design_campaign_cells, design_cells
 from emodel.studies.pareto import pareto_front
-from emodel.studies.thermal import ON_LIMIT_K
+from emodel.studies.thermal import ON_LIMIT_K, study_without, thermal_design, thermal_lines
 from tests.studies.test_campaign import boxed, small_aircraft_file
 
 NFE = 12
@@ -128,9 +128,7 @@ def test_campaign_names_the_mission_on_the_limit_and_each_missions_change(tmp_pa
     assert unbuilt["without"] is None and "rebuild=" in unbuilt["not_compared"]
 
 
-def test_campaign_over_cells_and_its_command_line(tmp_path):
-    """design_campaign_cells against itself without the temperature, and `campaign --thermal --json`
-    (whose rebuild the command line supplies) against the library's answer."""
+def test_campaign_over_cells_against_itself_without_the_temperature(tmp_path):
     file = tmp_path / "hot_campaign.py"
     file.write_text(CAMPAIGN)
     cells = ["NCR18650B", "INR18650-HG2"]
@@ -152,15 +150,26 @@ def test_campaign_over_cells_and_its_command_line(tmp_path):
     assert f"without the thermal limit (temperature not modelled): {without['cell']}, NS = {without['NS']}" \
         in out["report"] and "campaign hot_climb_and_range" in out["report"]
 
+
+def test_the_campaign_command_compares_with_the_same_command_without_thermal(tmp_path):
+    """`campaign FILE --thermal` (the command line supplies campaign_design's rebuild): its 'without' is
+    what `campaign FILE` without --thermal designs."""
+    file = tmp_path / "hot_campaign.py"
+    file.write_text(CAMPAIGN)
     aircraft = small_aircraft_file(tmp_path, *BOX)
-    proc = subprocess.run([sys.executable, "-m", "emodel", "campaign", str(file), "--thermal", "--nfe", str(NFE),
-                           "--aircraft", str(aircraft), "--json", "--no-progress"],
-                          capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stderr
-    cli = json.loads(proc.stdout)["thermal"]
-    library = campaign_design(build(HOT), rebuild=build)["json"]["thermal"]
-    assert cli["on_limit"] and (cli["without"]["NS"], cli["without"]["NP"]) == \
-        (library["without"]["NS"], library["without"]["NP"])
+
+    def campaign(*extra):
+        proc = subprocess.run([sys.executable, "-m", "emodel", "campaign", str(file), "--nfe", str(NFE),
+                               "--aircraft", str(aircraft), "--json", "--no-progress", *extra],
+                              capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        return json.loads(proc.stdout)
+
+    hot, cold = campaign("--thermal"), campaign()
+    t = hot["thermal"]
+    assert t["on_limit"] and "thermal" not in cold
+    assert (t["without"]["NS"], t["without"]["NP"], t["without"]["objective"]) == \
+        (cold["integer"]["NS"], cold["integer"]["NP"], cold["integer"]["objective"]["value"])
 
 
 def test_pareto_says_where_on_the_front_the_limit_binds_and_compares_the_front_without_it():
@@ -191,3 +200,24 @@ def test_pareto_says_where_on_the_front_the_limit_binds_and_compares_the_front_w
     assert "best hot_climb (NCR18650B 9 x 16 with the limit) without the thermal limit (temperature not modelled): " \
         "NCR18650B, NS = 11, NP = 16" in out["report"]
     assert "| on the limit (hot_climb) |" in out["report"]
+
+
+def test_an_interrupted_study_without_the_limit_compares_nothing_and_says_so():
+    """Ctrl-C in the second study (raised, or caught by it and flagged in its JSON): no comparison, and
+    the report's line says why; the second study is handed the aircraft without the temperature."""
+    seen = []
+
+    def stopped(aircraft):
+        seen.append(aircraft.thermal_enabled)
+        raise KeyboardInterrupt
+
+    def flagged(aircraft):
+        return {"json": {"interrupted": ["NCR18650B"]}, "report": ""}
+
+    assert study_without(stopped, HOT) is None and seen == [False]
+    assert study_without(flagged, HOT) is None
+    t = thermal_design(None, {"NS": 9, "NP": 16, "objective": {"value": 0.22}}, None)
+    objective = {"name": "W1 DoD(t_f) + W2 t_f", "sense": "min", "units": "-"}
+    assert thermal_lines(t, objective) == [
+        "thermal limit: not looked at (the integer optimum has no solved trajectory)",
+        "without the thermal limit: not compared (the study without it was interrupted (Ctrl-C))"]
