@@ -149,6 +149,13 @@ net = trapezoid(df.P_loss - df.heat_to_air, df.t)
 stored = heat_capacity * (df.T_cell.iloc[-1] - df.T_cell.iloc[0])
 print(f"per cell: {made:.1f} J made, {to_air:.1f} J to the air, {net:.3f} J kept; m_C c_p dT = {stored:.3f} J")
 assert abs(net - stored) < 1e-6 * made
+standard = climbs["standard day, ram air"].trajectory
+made_standard = trapezoid(standard.P_loss, standard.t)
+print(f"the standard day's climb makes {made_standard:.0f} J per cell in {standard.t.iloc[-1]:.0f} s at up to "
+      f"{standard.I_B.max():.2f} A; the hot day's {made:.0f} J in {df.t.iloc[-1]:.0f} s at up to {df.I_B.max():.2f} A")
+assert made < made_standard   # slower, at less current: less heat in all
+peak = {day: r.trajectory.P_loss.max() for day, r in climbs.items()}
+assert 1.2 < peak["standard day, ram air"] / peak["40 C, ram air"] < 1.45   # colder cells, larger R_B(T)
 print(f"R_T from {df.R_T.iloc[0] * 1e3:.1f} to {df.R_T.iloc[-1] * 1e3:.1f} mOhm "
       f"(R_internal {cell.R_internal * 1e3:.1f} mOhm at 25 C)")
 
@@ -166,8 +173,11 @@ axes[0].legend(fontsize=8)
 fig.tight_layout()
 
 # %% [markdown]
-# `hot.plot()` draws the same panels as every result's figure, with a `T_cell`
-# panel and its limit line.
+# At the same current (the cell limit, 6.7 A) the standard day's cells lose about
+# a third more than the hot day's: they are colder, and $R_B(T)$ larger. On the
+# hot, soaked day the loss falls as the cells near 60 °C: the climb is flown at
+# the current that keeps them there. `hot.plot()` draws the panels of every
+# result's figure, with a `T_cell` panel and its limit line.
 #
 # ## Where the limit moves the design
 #
