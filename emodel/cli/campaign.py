@@ -106,7 +106,8 @@ def cmd_campaign(args):
     with cluster(args) as workers:
         out = campaign_design(limited(build, ac, limits), backend=args.backend, limits=limits,
                               progress=not args.no_progress, keep_on_interrupt=True, jobs=workers or 1,
-                              mesh=args.mesh, mesh_tol=args.mesh_tol)
+                              mesh=args.mesh, mesh_tol=args.mesh_tol,
+                              rebuild=lambda aircraft: limited(build, aircraft, limits))
     result = out["result"]
     study_notes(out, args, ac, compared="the designs", refined=out["json"]["mesh"]["mode"] == "auto")
     emit(json.dumps(out["json"]) if args.json else out["report"])
