@@ -65,7 +65,7 @@ def cmd_design_cells(args):
     with cluster(args) as workers:
         out = design_cells(build, ac, cells, limits=limits, backend=args.backend, prune=not args.no_prune,
                            progress=not args.no_progress, jobs=workers or resolve_jobs(args.jobs))
-    study_notes(out, args, ac, compared="the cells' designs")
+    study_notes(out, args, ac, compared="the cells' designs", refined=bool((out["json"].get("mesh") or {}).get("final")))
     emit(json.dumps(out["json"]) if args.json else out["report"])
     if args.plot and out["json"]["chosen"] is not None:
         from emodel.studies.choice_plots import plot_cells

@@ -26,11 +26,14 @@ from __future__ import annotations
 
 import dataclasses
 
+from emodel.mission.mission import Mission
 from emodel.search.bnb import NodeResult
 from emodel.studies.campaign_design import (
     ReferencesInterrupted, TargetProblem, limited, relaxed_estimate, set_references,
 )
-from emodel.studies.design import CERTIFICATE, FREED, freed_relaxations, integer_design, node_result, solve_fixed
+from emodel.studies.design import (
+    CERTIFICATE, FREED, freed_relaxations, integer_design, node_result, on_final_mesh, solve_fixed,
+)
 from emodel.studies.pack_limits import PackLimits
 from emodel.studies.reports import cells_report
 from emodel.studies.thermal import study_without, temperature, thermal_design
@@ -130,8 +133,35 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
     if aircraft.thermal_enabled and _complete(out["json"]):
         without = study_without(search, aircraft)
         _add_thermal(out, chosen.problem.result_at(chosen.bnb.point), without)
-        out["report"] = cells_report(out["json"])
+    if chosen is not None and _complete(out["json"]):
+        _refine_chosen(out, chosen, build, limits or PackLimits(), backend, jobs)
+    out["report"] = cells_report(out["json"])
     return out
+
+
+def _refine_chosen(out, chosen, build, limits, backend, jobs):
+    """The chosen design refined and compared with its integer neighbours (in its cell's box, within the
+    limits) on its final mesh, as ``design`` does (emodel.studies.design.on_final_mesh), on the mission
+    built again for the chosen cell: ``json['mesh']``.  The cells were compared on the starting mesh.
+    Nothing for a campaign (design_campaign_cells) or a mission whose mesh is fixed."""
+    ms = build(chosen.aircraft)
+    if not isinstance(ms, Mission) or not ms.mesh.adaptive:
+        return
+    problem = TargetProblem(ms, backend, limits, jobs)
+    point = {k: int(v) for k, v in chosen.bnb.point.items()}
+    try:
+        final = on_final_mesh(problem, point, float(chosen.bnb.objective), ms.mesh, backend=backend)
+    except KeyboardInterrupt:
+        out["json"]["mesh"] = {"mode": ms.mesh.mode, "final": None, "interrupted": True}
+        return
+    entry = None
+    if final.result is not None and final.result.ok:
+        entry = {**final.as_dict(problem.variables), "cell": chosen.cell.name, "NS": int(final.point["NS"]),
+                 "NP": int(final.point["NP"]), "objective": float(final.result.summary["objective"]),
+                 "search_intervals": sum(p.nfe for p in ms.phases), "warnings": final.result.warnings(),
+                 "ipopt_runs": final.ipopt_runs}
+    out["json"]["mesh"] = {"mode": ms.mesh.mode, "tol": ms.mesh.tol, "final": entry,
+                           "status": "optimal" if entry else (final.result.status if final.result else "failed")}
 
 
 def _each_cell_temperature(out):

@@ -224,8 +224,23 @@ def cells_report(j):
     if j["pruning"]["pruned"]:
         lines.append(f"pruned without branch and bound: {', '.join(j['pruning']['pruned'])} ({j['pruning']['rule']})")
     e = j["effort"]
-    lines.append(f"effort: {e['nlp_solves']} NLP solves, {e['ipopt_runs']} IPOPT runs over {len(j['cells'])} cells")
-    lines += [f"warning (chosen design): {w}" for w in c.get("warnings", [])]
+    final = (j.get("mesh") or {}).get("final")
+    if final is not None:
+        warned = final["warnings"]
+        lines.append(f"chosen design on its final mesh: {final['cell']}, NS = {final['NS']}, NP = {final['NP']}: "
+                     f"{o['name']} = {final['objective']:.6g} {o['units']}")
+        lines.append(final_mesh_text(final, final["search_intervals"], searched="each cell's branch and bound searched",
+                                     what="the chosen design", box="the cell's box",
+                                     checks=f"{len(warned)} warning(s) below" if warned else "its checks pass")
+                     + "; the cells were compared on the starting mesh")
+        lines += [f"warning (chosen design, final mesh): {w}" for w in warned]
+    elif (j.get("mesh") or {}).get("mode") == "auto":
+        lines.append("mesh: refining the chosen design did not end optimal "
+                     f"({j['mesh'].get('status', 'interrupted')}): its values are the starting mesh's")
+    lines.append(f"effort: {e['nlp_solves']} NLP solves, {e['ipopt_runs']} IPOPT runs over {len(j['cells'])} cells"
+                 + (f"; {final['ipopt_runs']} more refining the chosen design" if final is not None else ""))
+    where = "chosen design, starting mesh" if final is not None else "chosen design"
+    lines += [f"warning ({where}): {w}" for w in c.get("warnings", [])]
     return "\n".join(lines)
 
 

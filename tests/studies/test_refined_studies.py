@@ -111,3 +111,23 @@ def test_a_campaign_whose_requirement_couples_its_missions_says_it_is_not_refine
 
     out = refine_missions(campaign, 12, 16, MeshSettings.of("auto"))
     assert out["refined"] is False and "couples its missions" in out["reason"]
+
+
+def test_design_cells_refines_its_chosen_design_and_compares_its_neighbours_there(capsys):
+    """max_range with the power ESC, two cells within 4 kg of cells at 20 intervals: the chosen design is
+    refined on the mission built again for its cell, scored as Mission.solve refines it there, and
+    compared with its neighbours inside the cell's box and the limit."""
+    code = main(["design", "--mission", "max_range", "--esc-model", "power", "--nfe", "20", "--cells",
+                 "NCR18650B,INR21700-P42A", "--max-pack-mass", "4", "--mesh", "auto", "--json", "--no-progress"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    final = out["mesh"]["final"]
+    assert final["converged"] and final["warnings"] == [] and final["search_intervals"] == 20
+    assert final["cell"] == out["chosen"]["cell"]
+    ac = AC.with_cell(final["cell"]).with_esc_model("power")
+    alone = build_mission("max_range", ac, NS=final["NS"], NP=final["NP"], nfe=20).solve(mesh="auto")
+    assert final["objective"] == pytest.approx(alone.summary["objective"], rel=1e-9)
+    cell_mass = ac.cell.mass   # kg per cell
+    for n in final["neighbours"]:
+        assert n["NS"] * n["NP"] * cell_mass <= 4.0 + 1e-9   # inside the limit
+        assert n["objective"] is None or n["objective"] <= final["objective"]
