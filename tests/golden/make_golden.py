@@ -41,13 +41,13 @@ def _cases():
                                              "--mesh", "auto", "--json"]
     for mission in ("max_range", "climb"):
         cases[f"design_cells_{mission}"] = ["design", "--mission", mission, "--cells", TWO_CELLS,
-                                            "--max-pack-mass", "12", "--nfe", NFE, *QUIET]
+                                            "--max-pack-mass", "12", "--nfe", NFE, "--mesh", "fixed", *QUIET]
     cases["pareto_max_range_climb"] = ["pareto", "--missions", "max_range,climb", "--nfe", NFE, "--mesh", "fixed",
                                        *QUIET]
     for campaign in CAMPAIGNS:
         cases[f"campaign_{campaign}"] = ["campaign", campaign, "--nfe", NFE, "--mesh", "fixed", *QUIET]
     cases["campaign_cells_range_and_climb_weighted"] = ["campaign", "range_and_climb_weighted", "--cells", TWO_CELLS,
-                                                        "--max-pack-mass", "12", "--nfe", NFE, *QUIET]
+                                                        "--max-pack-mass", "12", "--nfe", NFE, "--mesh", "fixed", *QUIET]
     cases["sweep_max_range"] = ["sweep", "--mission", "max_range", "--ns", "10:11", "--np", "6:7", "--nfe", NFE,
                                 "--mesh", "fixed", *QUIET]
     cases["describe_climb_cruise_descent"] = ["describe", "--mission", "climb_cruise_descent", "--nfe", "4", "--json"]
