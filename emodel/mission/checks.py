@@ -849,8 +849,8 @@ def report_lines(checks) -> list[str]:
         measured = (f"; every element halved ({halved['intervals']} intervals) moved it by "
                     f"{100 * halved['change']:.2g} %" if halved else "")
         lines.append(f"check       Hamiltonian in phase {p['phase']}: mean {p['mean']:.4g}, {expected}; its variation "
-                     f"could still move the objective by {100 * p['relative_variation']:.2g} % "
-                     + ("to first order" if halved else "") + measured
+                     f"could still move the objective by {100 * p['relative_variation']:.2g} %"
+                     + (" to first order" if halved else "") + measured
                      + f" (tolerance {100 * h['tol']:.2g} %): {verdict}")
     lines += mesh_lines(checks.get("mesh"))
     lines += [f"warning     {w}" for w in warnings(checks)]
