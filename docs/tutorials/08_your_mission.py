@@ -12,9 +12,10 @@
 #
 # The ready missions are short files written with the public API only. Yours
 # can be too: a *mission file* defines
-# `build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False) -> Mission`,
-# and then every tool takes it by its path — `build_mission`, `design`,
-# `mission_sweep` and the command line (`--mission survey.py`).
+# `build(aircraft, *, NS=None, NP=None, dynamic=False) -> Mission` (the ESC model
+# comes inside the aircraft), and then every tool takes it by its path —
+# `build_mission`, `design`, `mission_sweep` and the command line
+# (`--mission survey.py`).
 #
 # The mission: a **survey flight**. Climb from 100 m to 250 m, fly a 4 km
 # survey leg at constant altitude and no slower than 18 m/s (the camera's

@@ -8,9 +8,9 @@ SURVEY_M = 4000.0      # m, length of the survey leg
 SURVEY_V_MIN = 18.0    # m/s, slowest speed the camera allows
 
 
-def build(aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False, nfe=10):
+def build(aircraft, *, NS=None, NP=None, dynamic=False, nfe=10):
     start = aircraft.mission_table("max_range", MaxRangeTable)   # h0 and Q_B(t0) of the bwb6 tasks
-    mission = Mission(aircraft, name="survey", NS=NS, NP=NP, esc_model=esc_model, dynamic=dynamic)
+    mission = Mission(aircraft, name="survey", NS=NS, NP=NP, dynamic=dynamic)
     climb = mission.add_phase("climb", nfe=nfe)
     survey = mission.add_phase("survey", nfe=nfe)
     descent = mission.add_phase("descent", nfe=nfe)
