@@ -167,3 +167,10 @@ def test_the_command_line_offers_every_backend():
     from emodel.solver.backends import BACKENDS, DEFAULT_BACKEND
 
     assert set(cli.BACKENDS) == set(BACKENDS) and cli.BACKENDS[0] == DEFAULT_BACKEND
+
+
+def test_the_command_line_offers_every_esc_model():
+    from emodel.cli import options
+    from emodel.params import ESC
+
+    assert options.ESC_MODELS == ESC.MODELS

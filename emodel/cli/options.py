@@ -15,6 +15,7 @@ from pathlib import Path
 
 SCHEMES = ("trapezoidal", "radau", "legendre", "backward_euler")
 BACKENDS = ("ipopt", "cyipopt", "casadi")   # emodel.solver.backends.BACKENDS (a test keeps them equal)
+ESC_MODELS = ("current", "power")           # emodel.params.ESC.MODELS (a test keeps them equal)
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
 
@@ -121,7 +122,7 @@ def add_common(p, *, mission=True):
     p.add_argument("--backend", choices=BACKENDS, default=None,
                    help="IPOPT front end: ipopt (default: emodel's callbacks on CasADi's Ipopt), cyipopt, "
                         "casadi (nlpsol)")
-    p.add_argument("--esc-model", choices=("current", "power"), default=None,
+    p.add_argument("--esc-model", choices=ESC_MODELS, default=None,
                    help="ESC model (default: the aircraft file's)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
 
