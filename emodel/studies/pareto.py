@@ -390,6 +390,7 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, pru
             own = _own_optima(fronts, merged, list(some.missions), senses, backend, progress)
         except KeyboardInterrupt:   # the front is complete; only the missions' own optima are missing
             interrupted = ["each mission's own optimum"]
+        merged = complete_front(merged, own, list(some.missions), senses)
     settings = MeshSettings.of(mesh if mesh is not None else default_mode(), tol=mesh_tol)
     refined = None
     if not interrupted and settings.adaptive and merged:
@@ -445,6 +446,25 @@ def refine_front(fronts, merged, keys, senses, settings, backend):
     return out
 
 
+def complete_front(merged, own, keys, senses):
+    """``merged`` with each mission's own integer optimum added where both missions fly it and no front
+    design dominates it (marked ``found_by``): the epsilon levels step from design to design by branch
+    and bound on a nonconvex NLP, whose node bounds are local, so a level can pass a non-dominated design
+    by; a known design that nothing on the front beats belongs on it.  Front designs it dominates drop."""
+    for k, key in enumerate(keys):
+        o = own.get(key)
+        if o is None or o["other"] is None:
+            continue
+        where = (o["cell"], o["NS"], o["NP"])
+        if any((p["cell"], p["NS"], p["NP"]) == where for p in merged):
+            continue
+        values = {key: o["value"], keys[1 - k]: o["other"]}
+        point = {"cell": o["cell"], "NS": o["NS"], "NP": o["NP"], "values": values, "epsilon": None,
+                 "found_by": f"{key}'s own integer optimum (the epsilon levels passed it by)"}
+        merged = non_dominated(merged + [point], senses, key=lambda p: [p["values"][m] for m in keys])
+    return merged
+
+
 def _own_optima(fronts, merged, keys, senses, backend, progress):
     """Each mission's own integer optimum in the cell of its end of the front, by branch and bound
     on its scorer (the mission alone within the limits, as ``design`` solves it; the scores the front
@@ -480,7 +500,8 @@ def _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraf
         return {n: info.as_dict(values[k]) for n, k, info in zip(names, keys, infos)}
 
     front = [{"cell": p["cell"], "NS": p["NS"], "NP": p["NP"], "objectives": objectives(p["values"]),
-              "epsilon": p["epsilon"], **({"unfinished_level": True} if p.get("unfinished_level") else {})}
+              "epsilon": p["epsilon"], **({"unfinished_level": True} if p.get("unfinished_level") else {}),
+              **({"found_by": p["found_by"]} if p.get("found_by") else {})}
              for p in merged]
     sign = [-1.0 if i.sense == "max" else 1.0 for i in infos]
     ends = {}

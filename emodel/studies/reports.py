@@ -327,6 +327,10 @@ def pareto_report(j, max_levels):
     if j["front"]:
         lines.append("a design is on the front only if both missions fly it: each end is that mission's best "
                      "such design")
+    for p in j["front"]:
+        if p.get("found_by"):
+            lines.append(f"{p['cell']} {p['NS']} x {p['NP']} is on the front as {p['found_by']}: no front design "
+                         "dominates it")
     for name, o in j.get("own_optima", {}).items():
         if o["on_front"]:
             continue

@@ -131,3 +131,25 @@ def test_design_cells_refines_its_chosen_design_and_compares_its_neighbours_ther
     for n in final["neighbours"]:
         assert n["NS"] * n["NP"] * cell_mass <= 4.0 + 1e-9   # inside the limit
         assert n["objective"] is None or n["objective"] <= final["objective"]
+
+
+def test_a_missions_own_optimum_that_nothing_on_the_front_dominates_joins_the_front():
+    """The front's levels can pass a non-dominated design by (branch and bound on a nonconvex NLP); a
+    mission's own optimum that both missions fly and no front design dominates belongs on the front,
+    and the front designs it dominates drop.  Closed forms: max A, min B over hand-made designs."""
+    from emodel.studies.pareto import complete_front
+
+    def design(NS, a, b):
+        return {"cell": "c", "NS": NS, "NP": 16, "values": {"A": a, "B": b}, "epsilon": None}
+
+    front = [design(9, 100.0, 1.0), design(10, 110.0, 2.0)]
+    senses = ("max", "min")
+    own = {"A": {"cell": "c", "NS": 12, "NP": 16, "value": 120.0, "other": 1.5}}   # beats 10 x 16 in both
+    out = complete_front(front, own, ["A", "B"], senses)
+    assert [(p["NS"], p.get("found_by") is not None) for p in out] == [(9, False), (12, True)]
+    dominated = {"A": {"cell": "c", "NS": 11, "NP": 16, "value": 105.0, "other": 2.5}}   # 10 x 16 beats it
+    assert complete_front(front, dominated, ["A", "B"], senses) == front
+    unflown = {"A": {"cell": "c", "NS": 12, "NP": 16, "value": 120.0, "other": None}}   # B cannot fly it
+    assert complete_front(front, unflown, ["A", "B"], senses) == front
+    on_it = {"B": {"cell": "c", "NS": 9, "NP": 16, "value": 1.0, "other": 100.0}}
+    assert complete_front(front, on_it, ["A", "B"], senses) == front
