@@ -87,6 +87,8 @@ def cmd_sweep(args):
          if args.json else _summary(df, objective, wall, args, ac, refined))
     if args.plot:
         write_output("--plot", args.plot, lambda: plot_sweep(df, args.plot, mission=args.mission, aircraft=ac))
+    if refined is not None and refined["json"]["status"] == "interrupted":
+        return 130   # as an interrupted command: the table is complete, the best point's refinement is not
     return 0
 
 
@@ -156,13 +158,13 @@ def _summary(df, objective, wall, args, ac, refined=None):
         lines.append(final_mesh_text(r, r["search_intervals"], searched="the sweep solved every point",
                                      what=f"the {what}", box="the grid",
                                      checks=f"{len(warned)} warning(s) below" if warned else "its checks pass"))
+        if r["status"] == "interrupted":
+            lines[-1] += "; interrupted (Ctrl-C) before every neighbour was compared"
         lines += [f"warning (refined {what}): {w}" for w in warned]
     else:
-        if r is not None:
-            lines.append(f"mesh: refining the {what} did not end optimal ({r['status']}): its value is the starting "
-                         "mesh's")
         why = "no optimal point to refine" if best is None else "the best point not refined (mesh fixed)" \
-            if r is None else "the best point's refinement failed"
+            if r is None else "the best point's refinement interrupted (Ctrl-C)" if r["status"] == "interrupted" \
+            else f"the best point's refinement did not end optimal ({r['status']})"
         lines.append(f"mesh: every point on the starting mesh ({intervals_text(args)}), {why}; their checks say how "
                      "resolved each is")
     if args.out:

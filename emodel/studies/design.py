@@ -465,7 +465,8 @@ def refine_choice(mission, aircraft, point, objective, *, box=None, nfe=None, sc
                          "NS": int(point["NS"]), "NP": int(point["NP"]), "objective": None},
                 "result": final.result}
     out = final.as_dict(problem.variables)
-    out.update(status="optimal", NS=int(final.point["NS"]), NP=int(final.point["NP"]),
+    out.update(status="interrupted" if final.interrupted else "optimal", NS=int(final.point["NS"]),
+               NP=int(final.point["NP"]),
                search_intervals=sum(p.nfe for p in ms.phases), warnings=final.result.warnings(),
                objective=float(final.result.summary["objective"]),
                effort={"ipopt_runs": final.ipopt_runs, "solves": final.solves})

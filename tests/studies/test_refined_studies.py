@@ -153,3 +153,17 @@ def test_a_missions_own_optimum_that_nothing_on_the_front_dominates_joins_the_fr
     assert complete_front(front, unflown, ["A", "B"], senses) == front
     on_it = {"B": {"cell": "c", "NS": 9, "NP": 16, "value": 1.0, "other": 100.0}}
     assert complete_front(front, on_it, ["A", "B"], senses) == front
+
+
+def test_ctrl_c_in_a_sweeps_refinement_keeps_the_table_and_says_so(capsys, monkeypatch):
+    """Ctrl-C while the best point is refined: the table is complete and printed, the report says the
+    refinement was interrupted (not that it failed), and the exit code is an interrupted command's."""
+    from emodel.mission import refinement
+    from tests.search.problems import interrupt_on_call
+
+    interrupt_on_call(monkeypatch, refinement, "refine", 1)
+    code = main(["sweep", "--mission", "max_range", "--esc-model", "power", "--nfe", "10", "--ns", "10",
+                 "--np", "6:7", "--jobs", "1", "--no-progress", "--mesh", "auto"])
+    text = capsys.readouterr().out
+    assert code == 130 and "2 points" in text
+    assert "refinement interrupted (Ctrl-C)" in text and "refinement failed" not in text
