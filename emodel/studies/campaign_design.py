@@ -195,11 +195,17 @@ def refine_missions(campaign, NS, NP, settings, *, backend=None) -> dict:
         else:
             raise CampaignError(f"mission {name!r} was added as a Mission object with requirements on it, so it "
                                 "cannot be built again alone with them; add it by name or file")
-        out[name] = {"objective": r.summary["objective"] if r.ok else None, "status": r.status,
-                     "intervals": sum(ph.nfe for ph in r.mission.phases),
-                     "converged": (r.mesh_history or {}).get("converged"), "warnings": r.warnings(),
-                     "ipopt_runs": r.ipopt_runs}
+        out[name] = refined_entry(r)
     return {"refined": True, "missions": out}
+
+
+def refined_entry(result) -> dict:
+    """What a study reports of a design's answer on its refined mesh: the objective (None if not
+    optimal), the status, the intervals, whether the refinement converged, the warnings of its checks."""
+    return {"objective": result.summary["objective"] if result.ok else None, "status": result.status,
+            "intervals": sum(ph.nfe for ph in result.mission.phases),
+            "converged": (result.mesh_history or {}).get("converged"), "warnings": result.warnings(),
+            "ipopt_runs": result.ipopt_runs}
 
 
 def integer_target(target, *, backend=None, limits=None, progress=False, enumerate_all=False,

@@ -156,10 +156,7 @@ def _refine_chosen(out, chosen, build, limits, backend, jobs):
         return
     entry = None
     if final.result is not None and final.result.ok:
-        entry = {**final.as_dict(problem.variables), "cell": chosen.cell.name, "NS": int(final.point["NS"]),
-                 "NP": int(final.point["NP"]), "objective": float(final.result.summary["objective"]),
-                 "search_intervals": sum(p.nfe for p in ms.phases), "warnings": final.result.warnings(),
-                 "ipopt_runs": final.ipopt_runs}
+        entry = {**final.answer(problem.variables, sum(p.nfe for p in ms.phases)), "cell": chosen.cell.name}
     out["json"]["mesh"] = {"mode": ms.mesh.mode, "tol": ms.mesh.tol, "final": entry,
                            "status": "optimal" if entry else (final.result.status if final.result else "failed")}
 

@@ -332,6 +332,14 @@ class FinalMesh:
                 "moved_from": [{k: int(v) for k, v in p.items()} for p in self.moved],
                 "interrupted": self.interrupted}
 
+    def answer(self, variables, search_intervals) -> dict:
+        """:meth:`as_dict` with the answer a study reports of its refined choice: the point, its objective on
+        the final mesh, the warnings of its checks, the search's intervals and this refinement's effort."""
+        return {**self.as_dict(variables), "status": "interrupted" if self.interrupted else "optimal",
+                "NS": int(self.point["NS"]), "NP": int(self.point["NP"]),
+                "objective": float(self.result.summary["objective"]), "search_intervals": search_intervals,
+                "warnings": self.result.warnings(), "ipopt_runs": self.ipopt_runs, "solves": self.solves}
+
 
 def _pinned_twin(result, names):
     """``result``'s mission with the integer variables pinned (one translation for every point and the
@@ -464,13 +472,7 @@ def refine_choice(mission, aircraft, point, objective, *, box=None, nfe=None, sc
         return {"json": {"status": final.result.status if final.result is not None else "interrupted",
                          "NS": int(point["NS"]), "NP": int(point["NP"]), "objective": None},
                 "result": final.result}
-    out = final.as_dict(problem.variables)
-    out.update(status="interrupted" if final.interrupted else "optimal", NS=int(final.point["NS"]),
-               NP=int(final.point["NP"]),
-               search_intervals=sum(p.nfe for p in ms.phases), warnings=final.result.warnings(),
-               objective=float(final.result.summary["objective"]),
-               effort={"ipopt_runs": final.ipopt_runs, "solves": final.solves})
-    return {"json": out, "result": final.result}
+    return {"json": final.answer(problem.variables, sum(p.nfe for p in ms.phases)), "result": final.result}
 
 
 def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend=None, esc_model=None,

@@ -404,7 +404,7 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, pru
         "front_refined": refined is not None}
     if refined is not None:
         for point, entry in zip(out["front"], refined):
-            point["refined"] = {n: {**entry[k], "objective": infos[i].as_dict(entry[k].pop("value"))}
+            point["refined"] = {n: {**entry[k], "objective": infos[i].as_dict(entry[k]["objective"])}
                                 for i, (n, k) in enumerate(zip(names, some.missions))}
             point["dominated_when_refined"] = entry["dominated"]
         out["effort"]["refined_solves"] = len(refined) * len(some.missions)
@@ -419,9 +419,9 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, pru
 def refine_front(fronts, merged, keys, senses, settings, backend):
     """Each front design solved again by each mission (``keys``) with its mesh refined until its own
     checks pass (``Mission.solve(mesh=settings)``), from the steady-state starts as its search score:
-    per design {key: {'value', 'intervals', 'converged', 'warnings'}, 'dominated'}, 'dominated' True
-    when another front design is better in both refined values (None when a value is missing)."""
-    from emodel.studies.campaign_design import refine_missions
+    per design {key: campaign_design.refined_entry, 'dominated'}, 'dominated' True when another front
+    design is better in both refined values (None when a value is missing)."""
+    from emodel.studies.campaign_design import refine_missions, refined_entry
 
     out = []
     for p in merged:
@@ -429,17 +429,13 @@ def refine_front(fronts, merged, keys, senses, settings, backend):
         for key in keys:
             target = fronts[p["cell"]].scorers[key].ms   # the mission alone, or in a campaign of its pack limits
             if isinstance(target, Campaign):
-                r = next(iter(refine_missions(target, p["NS"], p["NP"], settings, backend=backend)["missions"].values()))
-                entry[key] = {"value": r["objective"], **{k: r[k] for k in ("status", "intervals", "converged",
-                                                                             "warnings")}}
-                continue
-            target.fix_topology(NS=p["NS"], NP=p["NP"])
-            r = target.solve(backend=backend, screen=False, mesh=settings)
-            entry[key] = {"value": r.summary["objective"] if r.ok else None, "status": r.status,
-                          "intervals": sum(ph.nfe for ph in r.mission.phases),
-                          "converged": (r.mesh_history or {}).get("converged"), "warnings": r.warnings()}
+                refined = refine_missions(target, p["NS"], p["NP"], settings, backend=backend)["missions"]
+                entry[key] = next(iter(refined.values()))
+            else:
+                target.fix_topology(NS=p["NS"], NP=p["NP"])
+                entry[key] = refined_entry(target.solve(backend=backend, screen=False, mesh=settings))
         out.append(entry)
-    values = [[e[k]["value"] for k in keys] for e in out]
+    values = [[e[k]["objective"] for k in keys] for e in out]
     for k, (entry, v) in enumerate(zip(out, values)):
         entry["dominated"] = None if None in v else any(
             None not in w and dominates(w, v, senses) for j, w in enumerate(values) if j != k)
