@@ -44,7 +44,7 @@ def sweeps(backends):
                 for jobs in (1, 2):
                     with tempfile.TemporaryDirectory() as tmp:
                         t0 = time.perf_counter()
-                        df = mission_sweep(mission, "bwb6", ns=NS, np_=NP, backend=backend, jobs=jobs,
+                        df = mission_sweep(mission, "bwb6", ns=NS, np_=NP, solver=backend, jobs=jobs,
                                            out=os.path.join(tmp, "s.csv"), warm_start=warm, progress=False)
                         walls[jobs] = time.perf_counter() - t0
                     c = counts(df)
@@ -61,9 +61,9 @@ def designs(backends):
         for backend in backends:
             rows = {}
             for method in ("enumeration", "branch and bound"):
-                ms = build_mission(mission, ac)
+                ms = build_mission(mission, ac, solver=backend)
                 t0 = time.perf_counter()
-                r = integer_design(ms, backend=backend, progress=False, enumerate_all=method == "enumeration")
+                r = integer_design(ms, progress=False, enumerate_all=method == "enumeration")
                 rows[method] = (r, time.perf_counter() - t0)
             n_enum = rows["enumeration"][0].nlp_solves
             for method, (r, wall) in rows.items():

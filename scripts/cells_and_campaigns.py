@@ -34,7 +34,7 @@ from emodel.studies.design import solve_fixed
 from emodel.studies.mission_sweep import mission_sweep
 from emodel.studies.pack_limits import PackLimits
 from emodel.studies.pareto import pareto_front
-from emodel.studies.campaign_design import limited, set_references
+from emodel.studies.campaign_design import built_with, limited, set_references
 
 FIGURES = Path(__file__).resolve().parents[1] / "docs" / "figures"
 LIMITS = PackLimits(max_mass=12.4, max_voltage=67.2)
@@ -75,10 +75,10 @@ def part_catalogue(args, record):
 
 
 # -- which cell wins -------------------------------------------------------------------------------
-def _details(entry, backend):
+def _details(entry):
     """The chosen-cell design's summary: flight time, pack energy, peak cell current against I_max."""
     ms = entry.problem.ms
-    result, _ = solve_fixed(ms, entry.bnb.point["NS"], entry.bnb.point["NP"], backend=backend)
+    result, _ = solve_fixed(ms, entry.bnb.point["NS"], entry.bnb.point["NP"])   # with the study's solver settings
     if not result.ok:
         return {}
     if hasattr(result, "missions"):   # a mission within pack limits is a one-mission campaign
@@ -94,13 +94,13 @@ def part_cells(args, record):
     for mission, build in builders(args.nfe).items():
         for setting, limits in SETTINGS.items():
             t0 = time.perf_counter()
-            full = design_cells(build, AC, cells, limits=limits, backend=args.backend, prune=False)
+            full = design_cells(build, AC, cells, limits=limits, solver=args.backend, prune=False)
             full_s = time.perf_counter() - t0
             t0 = time.perf_counter()
-            pruned = design_cells(build, AC, cells, limits=limits, backend=args.backend, prune=True)
+            pruned = design_cells(build, AC, cells, limits=limits, solver=args.backend, prune=True)
             pruned_s = time.perf_counter() - t0
             j = full["json"]
-            details = {e.cell.name: _details(e, args.backend) for e in full["entries"] if e.objective is not None}
+            details = {e.cell.name: _details(e) for e in full["entries"] if e.objective is not None}
             out[f"{mission}/{setting}"] = {"full": j, "pruned": pruned["json"], "details": details,
                                           "seconds": {"no_prune": full_s, "prune": pruned_s}}
             o = j["objective"]
@@ -144,7 +144,7 @@ def part_campaigns(args, record):
             references = {}
             if name == "range_and_climb_weighted":
                 # one set of references (bwb6's own cell's optima), so that losses compare across cells
-                references, _ = set_references(limited(build, AC, limits), backend=args.backend, limits=limits)
+                references, _ = set_references(limited(built_with(build, args.backend), AC, limits), limits=limits)
 
             def referenced(a, build=build, references=references):
                 campaign = build(a)
@@ -153,14 +153,14 @@ def part_campaigns(args, record):
                 return campaign
 
             t0 = time.perf_counter()
-            res = design_cells(referenced, AC, cells, limits=limits, backend=args.backend, prune=False)
+            res = design_cells(referenced, AC, cells, limits=limits, solver=args.backend, prune=False)
             seconds = time.perf_counter() - t0
             j = res["json"]
             missions = {}
             for e in res["entries"]:
                 if e.objective is None:
                     continue
-                result, _ = solve_fixed(e.problem.ms, e.bnb.point["NS"], e.bnb.point["NP"], backend=args.backend)
+                result, _ = solve_fixed(e.problem.ms, e.bnb.point["NS"], e.bnb.point["NP"])
                 missions[e.cell.name] = result.as_dict()
             out[f"{name}/{setting}"] = {"json": j, "missions": missions, "references": references,
                                         "seconds": seconds}
@@ -202,12 +202,12 @@ def part_pareto(args, record):
     for key, cells, limits in (("bwb6 box", None, PackLimits()), ("bwb6 cell, 12.4 kg / 67.2 V", None, LIMITS),
                                ("every cell, 12.4 kg / 67.2 V", list(cell_catalogue()), LIMITS)):
         t0 = time.perf_counter()
-        res = pareto_front(AC, missions, cells=cells, nfe=args.nfe, backend=args.backend, limits=limits)
+        res = pareto_front(AC, missions, cells=cells, nfe=args.nfe, solver=args.backend, limits=limits)
         seconds = time.perf_counter() - t0
         j = res["json"]
         cloud = None
         if key == "bwb6 box":
-            sweeps = {m: mission_sweep(m, AC, ns=range(2, 17), np_=range(1, 17), nfe=args.nfe, backend=args.backend,
+            sweeps = {m: mission_sweep(m, AC, ns=range(2, 17), np_=range(1, 17), nfe=args.nfe, solver=args.backend,
                                        jobs=args.jobs, warm_start=False, progress=False).set_index(["NS", "NP"])
                       for m in missions}
             both = [k for k in sweeps[missions[0]].index if all(sweeps[m].loc[k, "status"] == "optimal" for m in missions)]
@@ -249,7 +249,7 @@ def part_pareto_check(args, record):
     values = {}
     for m in ("max_range", "climb"):
         for NS, nps in band.items():
-            df = mission_sweep(m, ac, ns=[NS], np_=nps, nfe=args.nfe, backend=args.backend, jobs=args.jobs,
+            df = mission_sweep(m, ac, ns=[NS], np_=nps, nfe=args.nfe, solver=args.backend, jobs=args.jobs,
                                warm_start=False, progress=False)
             for r in df.itertuples():
                 values.setdefault((int(r.NS), int(r.NP)), {})[m] = r.objective if r.status == "optimal" else None

@@ -68,7 +68,7 @@ def cmd_pareto(args):
     for mission in missions:
         build_mission(mission, ac)   # a bad name or file fails here, unsolved
     with cluster(args) as workers:
-        out = pareto_front(ac, missions, cells=cells if args.cells else None, backend=args.backend,
+        out = pareto_front(ac, missions, cells=cells if args.cells else None, solver=args.backend,
                            limits=limits, prune=not args.no_prune,
                            progress=not args.no_progress, jobs=workers or 1, **mesh)
     interrupted = bool(out["json"]["interrupted"])
@@ -104,7 +104,7 @@ def cmd_campaign(args):
     if args.cells:
         return _campaign_cells(args, build, ac, cells, limits, title=probe.model.name)
     with cluster(args) as workers:
-        out = campaign_design(limited(build, ac, limits), backend=args.backend, limits=limits,
+        out = campaign_design(limited(build, ac, limits), solver=args.backend, limits=limits,
                               progress=not args.no_progress, keep_on_interrupt=True, jobs=workers or 1,
                               mesh=args.mesh, mesh_tol=args.mesh_tol,
                               rebuild=lambda aircraft: limited(build, aircraft, limits))
@@ -129,7 +129,7 @@ def _campaign_cells(args, build, ac, cells, limits, title):
     from emodel.studies.cells import design_campaign_cells
 
     with cluster(args) as workers:
-        out = design_campaign_cells(build, ac, cells, limits=limits, backend=args.backend, prune=not args.no_prune,
+        out = design_campaign_cells(build, ac, cells, limits=limits, solver=args.backend, prune=not args.no_prune,
                                     progress=not args.no_progress, jobs=workers or 1)
     study_notes(out, args, ac, compared="the cells' designs")
     emit(json.dumps(out["json"]) if args.json else out["report"])

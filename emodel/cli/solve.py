@@ -63,7 +63,8 @@ def _mission(args, ac, dynamic=False):
     from emodel.mission.library import build_mission
 
     check_topology(ac, args.ns, args.np)
-    return build_mission(args.mission, ac, NS=args.ns, NP=args.np, dynamic=dynamic, **transcription(args))
+    return build_mission(args.mission, ac, NS=args.ns, NP=args.np, dynamic=dynamic, solver=args.backend,
+                         **transcription(args))
 
 
 def cmd_solve(args):
@@ -74,7 +75,7 @@ def cmd_solve(args):
     if args.dynamic and any(p.scheme == "trapezoidal" for p in ms.phases):
         print("note: --dynamic with the trapezoid: the stiff rotor mode (time constant ~0.04 s) rings from node "
               "to node; --scheme radau (L-stable) damps it (README, Dynamic mode)", file=sys.stderr)
-    result = ms.solve(backend=args.backend, check_mesh=args.check_mesh, checks_ahead=True)
+    result = ms.solve(check_mesh=args.check_mesh, checks_ahead=True)
     emit(result.to_json() if args.json else result.report())
     if result.ok:
         if args.plot:

@@ -63,13 +63,14 @@ class Campaign(Problem):
     freed and read exactly as a mission holds its own, and a campaign's warm start is every variable's
     value, as a mission's is (emodel.mission.problem.Problem)."""
 
-    def __init__(self, aircraft, *, name="campaign", NS=None, NP=None, esc_model=None):
+    def __init__(self, aircraft, *, name="campaign", NS=None, NP=None, esc_model=None, solver=None):
         from emodel.params import Aircraft
 
         if not isinstance(aircraft, Aircraft):
             raise TypeError(f"aircraft must be an emodel.params.Aircraft (emodel.load_aircraft), "
                             f"got {type(aircraft).__name__}")
         self.aircraft = aircraft.with_esc_model(esc_model)   # None: the aircraft's; one pack, one ESC model
+        self.use_solver(solver)   # the backend and IPOPT options of its solves, its missions' too
         self.model = m = pyo.ConcreteModel(name=name)
         declare_topology(m, aircraft.design)   # the shared NS, NP
         m.ties = pyo.ConstraintList(doc="each mission's NS and NP equal the shared design")
@@ -94,12 +95,19 @@ class Campaign(Problem):
     def of_mission(cls, ms) -> "Campaign":
         """A campaign of the one mission ``ms`` (its block and the campaign named after it), optimising
         the mission's own objective (same label, sense, units)."""
-        campaign = cls(ms.aircraft, name=_stem(ms.source or ms.model.name))
+        campaign = cls(ms.aircraft, name=_stem(ms.source or ms.model.name), solver=ms.solver)
         name = campaign.model.name
         campaign.add(ms, name=name)
         campaign.optimize(name)
         campaign.source = ms.source
         return campaign
+
+    def use_solver(self, settings=None, *, backend=None, options=None):
+        """Problem.use_solver, for the campaign and each of its missions (also those added later)."""
+        super().use_solver(settings, backend=backend, options=options)
+        for ms in getattr(self, "missions", {}).values():
+            ms.use_solver(self.solver)
+        return self
 
     # -- composition ----------------------------------------------------------------------
     def add(self, mission, *, name=None, nfe=None, scheme=None, ncp=None, dynamic=False, **options) -> Mission:
@@ -128,6 +136,7 @@ class Campaign(Problem):
         name = _identifier(name or _stem(ms.source or ms.model.name), "campaign mission name")
         if name in self.missions or self.model.component(name) is not None:
             raise CampaignError(f"the campaign already has a component named {name!r}; give add(..., name=...)")
+        ms.use_solver(self.solver)   # one campaign, one way of solving (use_solver)
         ms.discretize()
         objective = ms.objective
         objective.deactivate()
@@ -355,7 +364,7 @@ class Campaign(Problem):
             ms.initialize(excursion=excursion if ms.default_restarts else 0.0)
 
     def solve(self, *, backend=None, options=None, tee=False, initialize=True, screen=True,
-              restarts=None, decompose=None, mesh=None) -> "CampaignResult":
+              restarts=None, decompose=None, mesh=None, near_start=False) -> "CampaignResult":
         """Solve the campaign and return a :class:`CampaignResult`.
 
         ``mesh``: a campaign is solved on its missions' starting meshes ('fixed', the only mode it
@@ -370,6 +379,9 @@ class Campaign(Problem):
         As :meth:`Mission.solve`: ``screen`` checks steady flight at every mission's start when the
         design is held; ``restarts`` (default: the climb-and-glide second start when a mission takes
         one) re-initialise those missions with altitude excursions, and the best start is kept.
+        ``backend``, ``options``: for this solve, laid over the campaign's solver settings
+        (:attr:`solver`), which its missions solved one by one use too.  ``near_start``: as for
+        :meth:`Mission.solve`.
         """
         if mesh not in (None, "fixed"):
             raise CampaignError(f"a campaign is solved on its missions' starting meshes (mesh='fixed'), got "
@@ -389,16 +401,19 @@ class Campaign(Problem):
                 return CampaignResult.screened(self, reason, time.perf_counter() - t0)
         if decompose is None:
             decompose = self.decomposes
+        settings = self.solver.over(backend=backend, options=options)
         if decompose and self.topology_fixed:
-            return self._solve_missions(t0, backend=backend, options=options, tee=tee, initialize=initialize,
-                                        restarts=restarts)
+            return self._solve_missions(t0, backend=settings.backend, options=dict(settings.options), tee=tee,
+                                        initialize=initialize, restarts=restarts, near_start=near_start)
         if initialize:
             self.initialize()
-        opts = {**IPOPT_OPTIONS, **(options or {})}
+        from emodel.mission.refinement import NEAR_START
+
+        opts = settings.ipopt_options(IPOPT_OPTIONS, NEAR_START if near_start else None)
         solver = pyo.SolverFactory("emodel_ipopt")
 
         def run_once():
-            res = solver.solve(self.model, backend=backend, options=opts, tee=tee)
+            res = solver.solve(self.model, backend=settings.backend, options=opts, tee=tee)
             return Start(res, self.values(), pyo.value(self.model.objective))
 
         starts = self.best_of_starts(run_once, self.default_restarts if restarts is None else restarts)

@@ -184,13 +184,14 @@ def _check_signature(build, path):
 
 
 def build_mission(name_or_path, aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False,
-                  nfe=None, scheme=None, ncp=None, mesh=None, mesh_tol=None, thermal=None, **options):
+                  nfe=None, scheme=None, ncp=None, mesh=None, mesh_tol=None, thermal=None, solver=None, **options):
     """Build a ready mission (by name) or a mission file for ``aircraft``; then set
     the starting mesh (``nfe``), the scheme (``scheme``, ``ncp``) of every phase and how solve()
     refines the mesh (``mesh``: 'auto' or 'fixed', ``mesh_tol``) if given.  ``esc_model``: "current"
     or "power" (None: the aircraft's, Aircraft.with_esc_model).  ``thermal``: model the cells'
     temperature or not (docs/MODEL.md s.12; None: as the aircraft says, Aircraft.with_thermal).
-    ``options``: further keyword arguments the file's build() accepts."""
+    ``solver``: the mission's solver settings (emodel.solver.SolverSettings or a backend name; None:
+    as the file leaves them).  ``options``: further keyword arguments the file's build() accepts."""
     from emodel.mission.mission import Mission
 
     # they travel inside the aircraft, so every Mission the file builds has them
@@ -228,5 +229,7 @@ def build_mission(name_or_path, aircraft, *, NS=None, NP=None, esc_model=None, d
                                "(mission.minimize(...) or mission.maximize(...))")
     if nfe is not None or scheme is not None or ncp is not None or mesh is not None or mesh_tol is not None:
         mission.set_transcription(nfe=nfe, scheme=scheme, ncp=ncp, mesh=mesh, mesh_tol=mesh_tol)
+    if solver is not None:
+        mission.use_solver(solver)
     mission.source = label
     return mission

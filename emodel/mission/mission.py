@@ -89,7 +89,7 @@ class Mission(Problem):
     phase, steady state and study."""
 
     def __init__(self, aircraft, *, name="mission", NS=None, NP=None, esc_model=None, dynamic=False,
-                 integer=False, scheme="trapezoidal", ncp=None, mesh=None, thermal=None):
+                 integer=False, scheme="trapezoidal", ncp=None, mesh=None, thermal=None, solver=None):
         from emodel.params import Aircraft
 
         if not isinstance(aircraft, Aircraft):
@@ -99,6 +99,7 @@ class Mission(Problem):
         if thermal is not None:   # the cells' temperature (docs/MODEL.md s.12); None: the aircraft's
             aircraft = aircraft.with_thermal(bool(thermal))
         self.aircraft = aircraft
+        self.use_solver(solver)   # the backend and IPOPT options of its solves (emodel.solver.SolverSettings)
         self.dynamic = bool(dynamic)
         self.scheme, self.ncp = scheme, ncp
         from emodel.mission.refinement import MeshSettings
@@ -540,8 +541,14 @@ class Mission(Problem):
 
     # -- solving --------------------------------------------------------------
     def solve(self, *, backend=None, options=None, tee=False, initialize=True, screen=True,
-              restarts=None, mesh=None, mesh_tol=None, check_mesh=False, checks_ahead=False) -> Result:
+              restarts=None, mesh=None, mesh_tol=None, check_mesh=False, checks_ahead=False,
+              near_start=False) -> Result:
         """Initialise (steady state), solve, refine the mesh, and return a :class:`Result`.
+
+        ``backend``, ``options``: for this solve, laid over the mission's solver settings
+        (:attr:`solver`, ``use_solver``), which every refinement pass uses too.  ``near_start``: the
+        model holds an answer on a nearby mesh, and IPOPT starts near it
+        (``emodel.mission.refinement.NEAR_START``, under the settings' options).
 
         ``screen``: first check the necessary condition that steady level
         flight at t0 exists for some speed (MODEL.md s.7); if it does not,
@@ -566,6 +573,10 @@ class Mission(Problem):
         settings = refinement.MeshSettings.of(self.mesh if mesh is None else mesh, tol=mesh_tol)
         self.objective  # noqa: B018  (raises if there is none)
         self.discretize()
+        with self._solving_with(backend, options):
+            return self._solve(settings, tee, initialize, screen, restarts, check_mesh, checks_ahead, near_start)
+
+    def _solve(self, settings, tee, initialize, screen, restarts, check_mesh, checks_ahead, near_start) -> Result:
         t0 = time.perf_counter()
         if screen and self._start is not None and self.topology_fixed:
             reason = diagnose.screen(self, *self._start)
@@ -575,18 +586,17 @@ class Mission(Problem):
             resolving = self._resolving_start_mesh()
             if resolving is not None:   # the starts are solved on a mesh that resolves the guess's modes
                 twin, note = resolving
-                result = twin.solve(backend=backend, options=options, tee=tee, screen=False, restarts=restarts,
-                                    mesh=settings, check_mesh=check_mesh)
+                result = twin.solve(tee=tee, screen=False, restarts=restarts, mesh=settings, check_mesh=check_mesh)
                 result.note_start_mesh(note)
                 return result
-        outcome = self._solve_starts(backend, options, tee, initialize, restarts, t0,
-                                     checks_ahead and not settings.adaptive, keep_all=settings.adaptive)
+        outcome = self._solve_starts(tee, initialize, restarts, t0, checks_ahead and not settings.adaptive,
+                                     keep_all=settings.adaptive, near_start=near_start)
         if not settings.adaptive:
             result = self.result_of(outcome)
         else:
-            result = self._refined(outcome, settings, backend, options)
+            result = self._refined(outcome, settings)
         if result.ok and (check_mesh or (settings.adaptive and _hamiltonian_needs_halving(result))):
-            result.confirm_mesh(settings, backend=backend, options=options)
+            result.confirm_mesh(settings)
         return result
 
     def _resolving_start_mesh(self):
@@ -618,7 +628,7 @@ class Mission(Problem):
                           "of the initial guess (h |lambda| within the scheme's resolution)"}
         return twin, note
 
-    def _refined(self, outcome, settings, backend, options) -> Result:
+    def _refined(self, outcome, settings) -> Result:
         """Each start's optimum refined (emodel.mission.refinement), the best kept; every IPOPT run of
         the starts and the passes counted in the result."""
         from emodel.mission import refinement
@@ -631,16 +641,15 @@ class Mission(Problem):
         merged, starts = len(starts) - len(distinct), distinct
         # the second start's refinement in a forked copy while the first one's runs here (two cores:
         # half the wall time); a copy that fails hands back None and the work is done here
-        aside = self._refine_aside(starts[1], settings, backend, options) if len(starts) == 2 else None
+        aside = self._refine_aside(starts[1], settings) if len(starts) == 2 else None
         finals = []
         try:
             for k, start in enumerate(starts):
                 if k == 1 and aside is not None:
-                    finals.append(self._adopt(aside.result(), start, settings, backend, options))
+                    finals.append(self._adopt(aside.result(), start, settings))
                     continue
                 first = self.result_of(start)
-                finals.append(refinement.refine(first, settings, backend=backend, options=options) if first.ok
-                              else first)
+                finals.append(refinement.refine(first, settings) if first.ok else first)
         finally:
             if aside is not None:
                 aside.stop()
@@ -662,16 +671,17 @@ class Mission(Problem):
         into the model (``result_of`` reads its Result): what a forked process hands back."""
         self.objective  # noqa: B018  (raises if there is none)
         self.discretize()
-        return self._solve_starts(backend, options, tee, initialize, restarts, time.perf_counter())
+        with self._solving_with(backend, options):
+            return self._solve_starts(tee, initialize, restarts, time.perf_counter())
 
-    def _refine_aside(self, start, settings, backend, options):
+    def _refine_aside(self, start, settings):
         """A forked copy refining ``start``'s optimum (emodel.parallel.processes); it hands back its final
         mesh, values, multipliers (by constraint position), solver results, checks and history."""
         from emodel.mission import refinement
         from emodel.parallel.processes import in_child
 
         def work():
-            result = refinement.refine(self.result_of(start), settings, backend=backend, options=options)
+            result = refinement.refine(self.result_of(start), settings)
             ms = result.mission
             position = {id(c): k for k, c in enumerate(ms.model.component_data_objects(pyo.Constraint,
                                                                                         descend_into=True))}
@@ -683,13 +693,13 @@ class Mission(Problem):
                     "mesh": result.mesh_history}
         return in_child(work)
 
-    def _adopt(self, aside, start, settings, backend, options) -> Result:
+    def _adopt(self, aside, start, settings) -> Result:
         """The Result a forked refinement handed back, rebuilt here on its final mesh (or, if the copy
         failed, the refinement done here)."""
         from emodel.mission import refinement
 
         if aside is None:
-            return refinement.refine(self.result_of(start), settings, backend=backend, options=options)
+            return refinement.refine(self.result_of(start), settings)
         self.load_values(start.values)
         twin = self.remesh(aside["points"])
         outcome = aside["outcome"]
@@ -699,14 +709,16 @@ class Mission(Problem):
         result.set_mesh_check(aside["mesh"])
         return result
 
-    def _solve_starts(self, backend, options, tee, initialize, restarts, t0, checks_ahead=False,
-                      keep_all=False) -> SolveOutcome:
+    def _solve_starts(self, tee, initialize, restarts, t0, checks_ahead=False, keep_all=False,
+                      near_start=False) -> SolveOutcome:
         """The IPOPT runs of :meth:`solve` (its start, then each restart: Problem.best_of_starts); the
         best kept, not yet loaded (``keep_all``: every start's optimum too, in ``starts``)."""
         if initialize:
             self.initialize()
-        opts = {**IPOPT_OPTIONS, **(options or {})}
-        solver = pyo.SolverFactory("emodel_ipopt")
+        from emodel.mission.refinement import NEAR_START
+
+        opts = self.solver.ipopt_options(IPOPT_OPTIONS, NEAR_START if near_start else None)
+        solver, backend = pyo.SolverFactory("emodel_ipopt"), self.solver.backend
 
         def run_once():   # the kept optimum's values and its multipliers travel together
             res = solver.solve(self.model, backend=backend, options=opts, tee=tee)

@@ -9,15 +9,21 @@ solve from the steady-state start and then from each second start (an altitude e
 ``initialize(excursion=...)``), keeping the best optimum (:meth:`Problem.best_of_starts`).  What
 differs is what one IPOPT run keeps (a mission its multipliers, for its checks) and the result it
 reads, so each passes its own ``run_once``.
+
+Both carry their solver settings (:attr:`Problem.solver`, an :class:`~emodel.solver.SolverSettings`:
+the backend and the IPOPT options), so a study solves a problem as the problem says, and every
+mission made from it (a remeshed twin, a campaign's mission solved alone) solves the same way.
 """
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from emodel import pyo
 from emodel.mission.phase import MissionError, finite
+from emodel.solver.settings import SolverSettings
 
 __all__ = ["Problem", "Start", "Starts", "WHOLE_CELLS_TOL"]
 
@@ -63,6 +69,27 @@ class Problem:
     """The shared design, the warm start and the solve from several starts of a Mission or a Campaign
     (see the module docstring).  A subclass has ``model`` (with ``NS``, ``NP``), ``aircraft``,
     ``objective_info`` and ``initialize(excursion=...)``."""
+
+    solver: SolverSettings = SolverSettings()   # the backend and IPOPT options of its solves
+
+    # -- the solver settings --------------------------------------------------------------------------
+    def use_solver(self, settings=None, *, backend=None, options=None):
+        """Solve with ``settings`` (SolverSettings or a backend name; None: the present ones) with
+        ``backend`` and ``options`` laid over; returns the problem, for chaining."""
+        self.solver = SolverSettings.of(self.solver if settings is None else settings, backend=backend,
+                                        options=options)
+        return self
+
+    @contextlib.contextmanager
+    def _solving_with(self, backend, options):
+        """This solve's ``backend`` and ``options`` laid over the problem's settings while it runs, so
+        that the problems it makes (remeshed twins) solve the same way; the settings are restored after."""
+        saved = self.solver
+        self.solver = SolverSettings.of(saved, backend=backend, options=options)
+        try:
+            yield self.solver
+        finally:
+            self.solver = saved
 
     # -- the pack design ------------------------------------------------------------------------------
     @property

@@ -57,10 +57,12 @@ MAX_PIECES = 8            # parts an element is split into in one pass at most
 # for a further pass (max_range, 12 x 16: 4 passes to 318 nodes; with 0.5, 3 passes to 333 nodes)
 SAFETY = 0.5
 NEGLIGIBLE = 1e-9         # an element error below this (share of a state's range) is round-off
-# IPOPT options for a pass started from the previous pass's solution: a small first barrier
-# parameter and bound push keep the interior point method near the start (with IPOPT's defaults,
-# the first refinement of max_range at 12 x 16 ran 1000 iterations without converging; with these,
-# 20 iterations).
+# IPOPT options for a solve started at a solution (a pass from the previous pass's solution, an
+# integer optimum with NS, NP freed, a neighbour from the point's trajectory; Mission.solve(near_start=True)):
+# a small first barrier parameter and bound push keep the interior point method near the start
+# (with IPOPT's defaults, the first refinement of max_range at 12 x 16 ran 1000 iterations without
+# converging, with these 20; min_capacity at nfe 30 freed from 11 x 16 at 0.545421 Ah wandered off to
+# 0.551707 Ah with the defaults, and ended at 0.545238 with these).
 NEAR_START = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
 
 
@@ -226,16 +228,17 @@ def _record(k, result, est, seconds, change):
             "iterations": result.iterations, "seconds": seconds, "status": result.status}
 
 
-def refine(result, settings: MeshSettings, *, backend=None, options=None, progress=None):
+def refine(result, settings: MeshSettings, *, progress=None):
     """Refine ``result``'s mesh until its error estimate is under ``settings.tol`` everywhere and its
     objective settled (module docstring).  Returns the result on the final mesh, whose mission is a
     new Mission (``result.mission.remesh``), with the history under ``checks['mesh']``; ``result``
-    itself if it needed no refinement.  ``progress(pass, record)`` is called after each pass."""
+    itself if it needed no refinement.  ``progress(pass, record)`` is called after each pass.  Every
+    pass solves with the mission's solver settings (``result.mission.solver``), started near the
+    previous answer (:data:`NEAR_START`)."""
     history = Refinement(settings)
     est = estimate(result)
     history.passes.append(_record(0, result, est, result.solve_seconds, None))
     current = result
-    opts = {**NEAR_START, **(options or {})}
     for k in range(1, settings.max_passes + 1):
         last = history.passes[-1]
         points = plan(current.mission, est, settings)
@@ -257,11 +260,10 @@ def refine(result, settings: MeshSettings, *, backend=None, options=None, progre
         t0 = time.perf_counter()
         with current._restored():   # the start of the pass is this answer (its model may have been solved since)
             twin = current.mission.remesh(points)
-        r = twin.solve(mesh="fixed", backend=backend, options=opts, initialize=False, restarts=(), screen=False)
+        r = twin.solve(mesh="fixed", near_start=True, initialize=False, restarts=(), screen=False)
         if not r.ok:   # from the near start the barrier method may stall: IPOPT's own start
             twin = current.mission.remesh(points)
-            r = twin.solve(mesh="fixed", backend=backend, options=options, initialize=False, restarts=(),
-                           screen=False)
+            r = twin.solve(mesh="fixed", initialize=False, restarts=(), screen=False)
         seconds = time.perf_counter() - t0
         if not r.ok:
             history.passes.append({"pass": k, "intervals": _intervals(twin), "objective": None, "change": None,
@@ -283,7 +285,7 @@ def refine(result, settings: MeshSettings, *, backend=None, options=None, progre
     return current
 
 
-def confirm(result, settings: MeshSettings, *, backend=None, options=None) -> dict:
+def confirm(result, settings: MeshSettings) -> dict:
     """Solve once more on ``result``'s mesh with every element halved, from ``result``'s answer: the
     objective's relative change, and whether it is within ``settings.objective_tol``."""
     ms = result.mission
@@ -295,8 +297,7 @@ def confirm(result, settings: MeshSettings, *, backend=None, options=None) -> di
     t0 = time.perf_counter()
     with result._restored():
         finer = ms.refine(2)
-    r = finer.solve(mesh="fixed", backend=backend, options={**NEAR_START, **(options or {})}, initialize=False,
-                    restarts=(), screen=False)
+    r = finer.solve(mesh="fixed", near_start=True, initialize=False, restarts=(), screen=False)
     entry = {"intervals": total, "objective": r.summary["objective"], "change": None, "settled": None,
              "status": r.status, "iterations": r.iterations, "seconds": time.perf_counter() - t0}
     if r.ok:

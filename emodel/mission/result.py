@@ -299,12 +299,13 @@ class Result:
             if merged:
                 self._mesh.update(merged_starts=int(merged), same_point=same_point)
 
-    def confirm_mesh(self, settings, *, backend=None, options=None) -> None:
-        """One more solve on this result's mesh with every element halved, started from this answer:
-        how far the objective moves is ``checks['mesh']['confirmation']`` (for this local optimum)."""
+    def confirm_mesh(self, settings) -> None:
+        """One more solve on this result's mesh with every element halved, started from this answer
+        (with its mission's solver settings): how far the objective moves is
+        ``checks['mesh']['confirmation']`` (for this local optimum)."""
         from emodel.mission import refinement
 
-        entry = refinement.confirm(self, settings, backend=backend, options=options)
+        entry = refinement.confirm(self, settings)
         base = self._mesh or {"mode": settings.mode, "converged": None, "reason": "", "tol": settings.tol,
                               "objective_tol": settings.objective_tol, "passes": []}
         self._mesh = {**base, "confirmation": entry}

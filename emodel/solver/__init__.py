@@ -7,7 +7,8 @@ at a cost that hardly grows with its mesh (``emodel.solver.structured``).
 from emodel.solver.nlp import ModelError, PyomoNLP, pin
 from emodel.solver.plugin import EmodelIpopt, forget, translated
 from emodel.solver.pointwise import check_declarations, declare_pointwise
+from emodel.solver.settings import SolverSettings
 from emodel.solver.translate import TranslationError
 
 __all__ = ["EmodelIpopt", "ModelError", "PyomoNLP", "TranslationError", "check_declarations", "declare_pointwise",
-           "forget", "pin", "translated"]
+           "SolverSettings", "forget", "pin", "translated"]

@@ -37,8 +37,8 @@ class TargetProblem(DesignProblem):
     """A DesignProblem whose screen also applies the pack limits and, for a campaign, checks that
     every mission can fly steadily at its start (``Campaign.screen_point``)."""
 
-    def __init__(self, target, backend=None, limits=None, jobs=1):
-        super().__init__(target, backend, jobs)
+    def __init__(self, target, limits=None, jobs=1):
+        super().__init__(target, jobs)
         self.limits = limits or PackLimits()
 
     def relax(self, bounds, warm):
@@ -66,6 +66,17 @@ class TargetProblem(DesignProblem):
         if isinstance(self.ms, Campaign):
             return self.ms.screen_point(NS, NP)
         return super().screen(point)
+
+
+def built_with(build, solver):
+    """``build`` (aircraft -> a Mission or Campaign) whose problems solve with ``solver``
+    (emodel.solver.SolverSettings or a backend name; None: ``build`` itself)."""
+    if solver is None:
+        return build
+
+    def build_solving(aircraft):
+        return build(aircraft).use_solver(solver)
+    return build_solving
 
 
 def limited(build, aircraft, limits):
@@ -123,7 +134,7 @@ def relaxed_estimate(problem) -> tuple[NodeResult, int]:
     best, solved = None, 0
     for start in starts:
         solved += 1
-        result, runs = relaxed_design(target, start=start, backend=problem.backend)
+        result, runs = relaxed_design(target, start=start)
         problem.ipopt_runs += runs
         problem.evaluations += 1
         node = node_result(result, problem)
@@ -133,7 +144,7 @@ def relaxed_estimate(problem) -> tuple[NodeResult, int]:
         fixed = problem.evaluate(point) if problem.screen(point) is None else None
         if fixed is not None and fixed.ok:
             solved += 1
-            result, runs = relaxed_design(target, warm=fixed.warm, backend=problem.backend)
+            result, runs = relaxed_design(target, warm=fixed.warm)
             problem.ipopt_runs += runs
             problem.evaluations += 1
             node = node_result(result, problem)
@@ -158,13 +169,13 @@ def standalone(campaign, name):
                             "built again on its own; add it by name or file, or give its reference value")
     source, options = recipe
     ms = campaign.missions[name]
-    alone = build_mission(source, campaign.aircraft, **options)
+    alone = build_mission(source, campaign.aircraft, solver=campaign.solver, **options)
     for mine, theirs in zip(alone.phases, ms.phases):
         mine.set_transcription(nfe=theirs.nfe, scheme=theirs.scheme, ncp=theirs.ncp)
     return alone
 
 
-def refine_missions(campaign, NS, NP, settings, *, backend=None) -> dict:
+def refine_missions(campaign, NS, NP, settings) -> dict:
     """The campaign's missions at the integer design (NS, NP), each built alone with the requirements
     on its own quantities (``standalone``, ``Campaign.requirements_on``) and solved with its mesh
     refined until its own checks pass (``Mission.solve(mesh=settings)``): at a fixed design the blocks
@@ -184,12 +195,12 @@ def refine_missions(campaign, NS, NP, settings, *, backend=None) -> dict:
             for req, relation in requirements:
                 alone.constrain(req, transplant(relation, alone.model, relative_to=ms.model))
             alone.fix_topology(NS=NS, NP=NP)
-            r = alone.solve(backend=backend, screen=False, mesh=settings)
+            r = alone.solve(screen=False, mesh=settings)
         elif not requirements:   # a Mission object (e.g. a mission under pack limits): refined from its block
             ms.fix_topology(NS=NS, NP=NP)
             try:
                 with campaign.own_objective(name):
-                    r = ms.solve(backend=backend, screen=False, mesh=settings)
+                    r = ms.solve(screen=False, mesh=settings)
             finally:
                 ms.free_topology()   # back in the box, tied to the shared design
         else:
@@ -208,17 +219,16 @@ def refined_entry(result) -> dict:
             "ipopt_runs": result.ipopt_runs}
 
 
-def integer_target(target, *, backend=None, limits=None, progress=False, enumerate_all=False,
-                   keep_on_interrupt=False, jobs=1):
+def integer_target(target, *, limits=None, progress=False, enumerate_all=False, keep_on_interrupt=False, jobs=1):
     """The integer optimum of a target (branch and bound and the integer polish, or enumeration),
     with the pack limits' screen.  Returns the BnBResult (``result.problem`` its TargetProblem).
     ``keep_on_interrupt``: as for ``integer_design``; ``jobs``: as for ``TargetProblem``."""
-    problem = TargetProblem(target, backend, limits, jobs)
-    return integer_design(target, backend=backend, progress=progress, enumerate_all=enumerate_all, problem=problem,
+    problem = TargetProblem(target, limits, jobs)
+    return integer_design(target, progress=progress, enumerate_all=enumerate_all, problem=problem,
                           keep_on_interrupt=keep_on_interrupt)
 
 
-def set_references(campaign, *, backend=None, limits=None, progress=False, jobs=1):
+def set_references(campaign, *, limits=None, progress=False, jobs=1):
     """The references r_i a weighted campaign lacks: each such mission's own integer optimum over the
     box (built alone, within the same limits).  Returns ({name: {NS, NP, value}}, effort dict)."""
     limits = limits or PackLimits()
@@ -227,8 +237,8 @@ def set_references(campaign, *, backend=None, limits=None, progress=False, jobs=
         if campaign.model.reference[name].value is not None:
             continue
         try:
-            own = integer_target(within(standalone(campaign, name), limits), backend=backend, limits=limits,
-                                 progress=progress, jobs=jobs)
+            own = integer_target(within(standalone(campaign, name), limits), limits=limits, progress=progress,
+                                 jobs=jobs)
         except KeyboardInterrupt:
             pending = [n for n in campaign.weighting if campaign.model.reference[n].value is None]
             raise ReferencesInterrupted(references, effort, pending) from None
@@ -242,7 +252,7 @@ def set_references(campaign, *, backend=None, limits=None, progress=False, jobs=
     return references, effort
 
 
-def campaign_design(campaign, *, backend=None, limits=None, progress=False, enumerate_all=False,
+def campaign_design(campaign, *, solver=None, limits=None, progress=False, enumerate_all=False,
                     keep_on_interrupt=False, jobs=1, rebuild=None, mesh=None, mesh_tol=None):
     """The integer design of a campaign: for a weighted objective without references, first each
     mission's own integer optimum (its reference r_i, ``set_references``); then the campaign's integer
@@ -262,14 +272,19 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
     built for another aircraft (as ``campaign`` was built for its own), is designed on the aircraft
     without the temperature (references included; on the starting meshes, where the two searches
     compare), and ``json['thermal']`` says whether the limit binds at the design and what the campaign
-    chose without it (emodel.studies.thermal; without ``rebuild`` it says it compared nothing)."""
+    chose without it (emodel.studies.thermal; without ``rebuild`` it says it compared nothing).
+
+    ``solver``: the backend and IPOPT options of every solve (emodel.solver.SolverSettings or a
+    backend name; None: the campaign's own, ``campaign.solver``)."""
     from emodel.mission.refinement import MeshSettings
 
+    if solver is not None:
+        campaign.use_solver(solver)
     settings = MeshSettings.of(mesh if mesh is not None else next(iter(campaign.missions.values())).mesh,
                                tol=mesh_tol)
     limits = limits or PackLimits()
     try:
-        references, effort = set_references(campaign, backend=backend, limits=limits, progress=progress, jobs=jobs)
+        references, effort = set_references(campaign, limits=limits, progress=progress, jobs=jobs)
     except ReferencesInterrupted as stop:
         if not keep_on_interrupt:
             raise
@@ -278,7 +293,7 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
         out["references_pending"] = stop.pending
         return {"json": out, "report": campaign_design_report(out), "bnb": None, "result": None,
                 "references": stop.references}
-    bnb = integer_target(campaign, backend=backend, limits=limits, progress=progress, enumerate_all=enumerate_all,
+    bnb = integer_target(campaign, limits=limits, progress=progress, enumerate_all=enumerate_all,
                          keep_on_interrupt=keep_on_interrupt, jobs=jobs)
     problem = bnb.problem
     result = None
@@ -286,7 +301,7 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
     stage = "the search" if interrupted else None
     if bnb.point and not interrupted:   # after Ctrl-C nothing more is solved: the search's own numbers
         try:
-            result, runs = solve_fixed(campaign, bnb.point["NS"], bnb.point["NP"], None, backend=backend)
+            result, runs = solve_fixed(campaign, bnb.point["NS"], bnb.point["NP"])
             problem.ipopt_runs += runs
         except KeyboardInterrupt:
             if not keep_on_interrupt:
@@ -307,7 +322,7 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
     if result is not None and result.ok and settings.adaptive and not interrupted:
         try:
             out["mesh"] = {"mode": settings.mode, "tol": settings.tol,
-                           **refine_missions(campaign, bnb.point["NS"], bnb.point["NP"], settings, backend=backend)}
+                           **refine_missions(campaign, bnb.point["NS"], bnb.point["NP"], settings)}
         except KeyboardInterrupt:
             if not keep_on_interrupt:
                 raise
@@ -322,7 +337,7 @@ def campaign_design(campaign, *, backend=None, limits=None, progress=False, enum
     if result is not None and out["integer"] is not None:
         out["integer"]["warnings"] = warnings
     if campaign.aircraft.thermal_enabled and result is not None and result.ok and not interrupted:
-        out["thermal"] = _thermal(out, result, rebuild, backend=backend, limits=limits, enumerate_all=enumerate_all,
+        out["thermal"] = _thermal(out, result, rebuild, solver=campaign.solver, limits=limits, enumerate_all=enumerate_all,
                                   keep_on_interrupt=keep_on_interrupt, jobs=jobs, mesh="fixed")
     if out["mesh"]["refined"]:   # the search's answers (starting meshes) and the refined ones, each named
         warnings = [f"(starting mesh, refined on the line 'mesh:' above) {w}" for w in warnings] + [

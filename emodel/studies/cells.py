@@ -29,7 +29,7 @@ import dataclasses
 from emodel.mission.mission import Mission
 from emodel.search.bnb import NodeResult
 from emodel.studies.campaign_design import (
-    ReferencesInterrupted, TargetProblem, limited, relaxed_estimate, set_references,
+    ReferencesInterrupted, TargetProblem, built_with, limited, relaxed_estimate, set_references,
 )
 from emodel.studies.design import (
     CERTIFICATE, FREED, freed_relaxations, integer_design, node_result, on_final_mesh, solve_fixed,
@@ -96,7 +96,7 @@ def relaxed_after_search(problem, estimate, point, objective):
     integer = problem.result_at(point)
     integer.restore()   # its trajectory into the model (a Result or a CampaignResult)
     best, where = estimate, None
-    for result, runs in freed_relaxations(problem.ms, problem.ms.values(), objective, backend=problem.backend):
+    for result, runs in freed_relaxations(problem.ms, problem.ms.values(), objective):
         problem.ipopt_runs += runs
         problem.evaluations += 1
         node = node_result(result, problem)
@@ -113,7 +113,7 @@ def at_least_integer(relaxed, where, point, objective, better):
     return relaxed, where
 
 
-def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=True, prune_margin=PRUNE_MARGIN,
+def design_cells(build, aircraft, cells, *, limits=None, solver=None, prune=True, prune_margin=PRUNE_MARGIN,
                  progress=False, jobs=1):
     """The best (cell, NS, NP): ``build(aircraft)`` gives the Mission or Campaign to design for an
     aircraft (its mesh chosen), ``cells`` are catalogue names or Cells.  A cell is pruned when its
@@ -123,10 +123,13 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
 
     An ``aircraft`` that models the cells' temperature: the same search runs again without it, and
     ``json['thermal']`` says whether the limit binds at the chosen design and what the search chose
-    without it (emodel.studies.thermal)."""
+    without it (emodel.studies.thermal).  ``solver``: the backend and IPOPT options of every solve
+    (emodel.solver.SolverSettings or a backend name; None: as ``build`` makes its problems)."""
+    build = built_with(build, solver)
+
     def search(aircraft):
-        return _search_cells(build, aircraft, cells, limits=limits, backend=backend, prune=prune,
-                             prune_margin=prune_margin, progress=progress, jobs=jobs)
+        return _search_cells(build, aircraft, cells, limits=limits, prune=prune, prune_margin=prune_margin,
+                             progress=progress, jobs=jobs)
 
     out = search(aircraft)
     chosen = next((e for e in out["entries"] if e.status == "chosen"), None)
@@ -134,12 +137,12 @@ def design_cells(build, aircraft, cells, *, limits=None, backend=None, prune=Tru
         without = study_without(search, aircraft)
         _add_thermal(out, chosen.problem.result_at(chosen.bnb.point), without)
     if chosen is not None and _complete(out["json"]):
-        _refine_chosen(out, chosen, build, limits or PackLimits(), backend, jobs)
+        _refine_chosen(out, chosen, build, limits or PackLimits(), jobs)
     out["report"] = cells_report(out["json"])
     return out
 
 
-def _refine_chosen(out, chosen, build, limits, backend, jobs):
+def _refine_chosen(out, chosen, build, limits, jobs):
     """The chosen design refined and compared with its integer neighbours (in its cell's box, within the
     limits) on its final mesh, as ``design`` does (emodel.studies.design.on_final_mesh), on the mission
     built again for the chosen cell: ``json['mesh']``.  The cells were compared on the starting mesh.
@@ -147,10 +150,10 @@ def _refine_chosen(out, chosen, build, limits, backend, jobs):
     ms = build(chosen.aircraft)
     if not isinstance(ms, Mission) or not ms.mesh.adaptive:
         return
-    problem = TargetProblem(ms, backend, limits, jobs)
+    problem = TargetProblem(ms, limits, jobs)
     point = {k: int(v) for k, v in chosen.bnb.point.items()}
     try:
-        final = on_final_mesh(problem, point, float(chosen.bnb.objective), ms.mesh, backend=backend)
+        final = on_final_mesh(problem, point, float(chosen.bnb.objective), ms.mesh)
     except KeyboardInterrupt:
         out["json"]["mesh"] = {"mode": ms.mesh.mode, "final": None, "interrupted": True}
         return
@@ -197,7 +200,7 @@ def _add_thermal(out, result, without):
     _each_cell_temperature(out)
 
 
-def _search_cells(build, aircraft, cells, *, limits, backend, prune, prune_margin, progress, jobs):
+def _search_cells(build, aircraft, cells, *, limits, prune, prune_margin, progress, jobs):
     """design_cells' search on ``aircraft`` as it is (with or without the temperature)."""
     from emodel.params import load_cell
 
@@ -215,7 +218,7 @@ def _search_cells(build, aircraft, cells, *, limits, backend, prune, prune_margi
             continue
         target = limited(build, ac, limits)
         entry.aircraft = target.aircraft
-        entry.problem = TargetProblem(target, backend, limits, jobs)
+        entry.problem = TargetProblem(target, limits, jobs)
         try:
             entry.estimate, entry.starts = relaxed_estimate(entry.problem)
             entry.relaxed = entry.estimate
@@ -245,7 +248,7 @@ def _search_cells(build, aircraft, cells, *, limits, backend, prune, prune_margi
                              "an estimate, not a bound")
             continue
         try:
-            entry.bnb = integer_design(entry.problem.ms, backend=backend, progress=progress, problem=entry.problem,
+            entry.bnb = integer_design(entry.problem.ms, progress=progress, problem=entry.problem,
                                        keep_on_interrupt=True)
         except KeyboardInterrupt:   # Ctrl-C outside the search itself: nothing of this cell is kept
             entry.bnb = None
@@ -304,7 +307,7 @@ def _search_cells(build, aircraft, cells, *, limits, backend, prune, prune_margi
     return {"json": out, "report": cells_report(out), "entries": ranked}
 
 
-def design_campaign_cells(build, aircraft, cells, *, limits=None, backend=None, prune=True, progress=False, jobs=1):
+def design_campaign_cells(build, aircraft, cells, *, limits=None, solver=None, prune=True, progress=False, jobs=1):
     """The best (cell, NS, NP) of a campaign (``build(aircraft)`` gives it for an aircraft, its mesh chosen):
     :func:`design_cells`, and the campaign solved at the chosen design.  A weighted campaign's references
     are the aircraft's own cell's optima, one set for every cell, so that the normalised losses compare
@@ -313,10 +316,12 @@ def design_campaign_cells(build, aircraft, cells, *, limits=None, backend=None, 
     the chosen design's CampaignResult (None when no cell has a design).  Ctrl-C in the references:
     those found, no cell searched; in the solve at the chosen design: the design, no solution there
     (``json['interrupted_in']`` says which).  An ``aircraft`` that models the cells' temperature: as
-    :func:`design_cells`, the whole study (references included) again without it."""
+    :func:`design_cells`, the whole study (references included) again without it.  ``solver``: as for
+    :func:`design_cells`."""
+    build = built_with(build, solver)
+
     def study(aircraft):
-        return _campaign_cells(build, aircraft, cells, limits=limits, backend=backend, prune=prune,
-                               progress=progress, jobs=jobs)
+        return _campaign_cells(build, aircraft, cells, limits=limits, prune=prune, progress=progress, jobs=jobs)
 
     out = study(aircraft)
     if aircraft.thermal_enabled and out["result"] is not None and _complete(out["json"]):
@@ -325,13 +330,13 @@ def design_campaign_cells(build, aircraft, cells, *, limits=None, backend=None, 
     return out
 
 
-def _campaign_cells(build, aircraft, cells, *, limits, backend, prune, progress, jobs):
+def _campaign_cells(build, aircraft, cells, *, limits, prune, progress, jobs):
     """design_campaign_cells' study on ``aircraft`` as it is; the report's parts after the search's
     (the solution's or the interruption's) in 'solution_report'."""
     limits = limits or PackLimits()
     own = limited(build, aircraft, limits)
     try:
-        references, _ = set_references(own, backend=backend, limits=limits, progress=progress, jobs=jobs)
+        references, _ = set_references(own, limits=limits, progress=progress, jobs=jobs)
     except ReferencesInterrupted as stop:
         info = own.objective_info
         j = {"target": _name(own), "aircraft": aircraft.name, "esc_model": own.aircraft.esc_model,
@@ -347,7 +352,7 @@ def _campaign_cells(build, aircraft, cells, *, limits, backend, prune, progress,
             campaign.set_reference(name, r["value"])
         return campaign
 
-    out = _search_cells(build_referenced, aircraft, cells, limits=limits, backend=backend, prune=prune,
+    out = _search_cells(build_referenced, aircraft, cells, limits=limits, prune=prune,
                         prune_margin=PRUNE_MARGIN, progress=progress, jobs=jobs)
     if references:
         out["json"]["references"] = {"cell": aircraft.cell.name, **references}
@@ -355,7 +360,7 @@ def _campaign_cells(build, aircraft, cells, *, limits, backend, prune, progress,
     out["result"], out["solution_report"] = None, []
     if chosen is not None:
         try:
-            result, _ = solve_fixed(chosen.problem.ms, chosen.bnb.point["NS"], chosen.bnb.point["NP"], backend=backend)
+            result, _ = solve_fixed(chosen.problem.ms, chosen.bnb.point["NS"], chosen.bnb.point["NP"])
         except KeyboardInterrupt:
             out["json"]["interrupted_in"] = "the solve at the chosen design"
             out["solution_report"].append("INTERRUPTED (Ctrl-C) while the campaign was solved at the chosen design: "

@@ -23,12 +23,12 @@ from emodel.parallel.cluster import Cluster, ClusterError
 __all__ = ["Cluster", "ClusterError", "connect", "mission_recipe", "rebuild_mission"]
 
 
-def rebuild_mission(source, aircraft, dynamic, transcription):
+def rebuild_mission(source, aircraft, dynamic, transcription, solver=None):
     """On a worker: the mission ``source`` for ``aircraft`` (which carries the ESC model), each phase on
-    its ``(nfe, scheme, ncp)``."""
+    its ``(nfe, scheme, ncp)``, solving with ``solver`` (its SolverSettings)."""
     from emodel.mission.library import build_mission
 
-    ms = build_mission(source, aircraft, dynamic=dynamic)
+    ms = build_mission(source, aircraft, dynamic=dynamic, solver=solver)
     for phase, (nfe, scheme, ncp) in zip(ms.phases, transcription):
         phase.set_transcription(nfe=nfe, scheme=scheme, ncp=ncp)
     return ms
@@ -44,7 +44,7 @@ def mission_recipe(ms):
     if source not in READY:
         source = os.path.abspath(source)   # a worker's working folder is not this one's
     return functools.partial(rebuild_mission, source, ms.aircraft, bool(getattr(ms, "dynamic", False)),
-                             tuple((ph.nfe, ph.scheme, ph.ncp) for ph in ms.phases))
+                             tuple((ph.nfe, ph.scheme, ph.ncp) for ph in ms.phases), ms.solver)
 
 
 def connect(address: str, *, timeout: float = 20.0) -> Cluster:

@@ -51,7 +51,7 @@ def node_result(result, problem) -> NodeResult:
     return NodeResult(status, math.nan, {}, None, result.message)
 
 
-def warm_then_cold(ms, warm, backend, after_load=None):
+def warm_then_cold(ms, warm, after_load=None):
     """Solve from ``warm`` (values of a solved neighbour; ``after_load`` may adjust them),
     falling back to the steady-state start (and its second start) if that fails.
     Returns (result, IPOPT runs)."""
@@ -60,56 +60,49 @@ def warm_then_cold(ms, warm, backend, after_load=None):
         ms.load_values(warm)
         if after_load is not None:
             after_load()
-        result = ms.solve(backend=backend, initialize=False, restarts=(), screen=False, mesh="fixed")
+        result = ms.solve(initialize=False, restarts=(), screen=False, mesh="fixed")
         runs += result.ipopt_runs
         if result.ok:
             return result, runs
-    result = ms.solve(backend=backend, screen=False, mesh="fixed")
+    result = ms.solve(screen=False, mesh="fixed")
     return result, runs + result.ipopt_runs
 
 
-def solve_fixed(ms, NS, NP, warm=None, *, backend=None):
-    """Solve ``ms`` at the integer point (NS, NP); warm: values from a solved neighbour.
-    Returns (result, IPOPT runs)."""
+def solve_fixed(ms, NS, NP, warm=None):
+    """Solve ``ms`` at the integer point (NS, NP) (with its solver settings, ``ms.solver``); warm:
+    values from a solved neighbour.  Returns (result, IPOPT runs)."""
     ms.fix_topology(NS=NS, NP=NP)
-    return warm_then_cold(ms, warm, backend)
+    return warm_then_cold(ms, warm)
 
 
-# IPOPT options for a solve started at a solution (the integer optimum with NS, NP freed):
-# a small first barrier parameter and bound push keep the interior point method near the
-# start instead of wandering off to a worse local optimum (measured on min_capacity,
-# nfe 30, from 11 x 16 at 0.545421 Ah: 0.551707 Ah with the defaults, 0.545238 with these).
-NEAR_START = {"mu_init": 1e-4, "bound_push": 1e-6, "bound_frac": 1e-6}
-
-
-def relaxed_design(ms, *, start=None, warm=None, backend=None, options=None):
+def relaxed_design(ms, *, start=None, warm=None, near_start=False):
     """NS and NP free and continuous in the design box, solved with the trajectory;
-    from the steady-state guess at ``start`` = (NS, NP), or from ``warm`` values.
-    Returns (result, IPOPT runs)."""
+    from the steady-state guess at ``start`` = (NS, NP), or from ``warm`` values (``near_start``:
+    IPOPT kept near them, Mission.solve).  Returns (result, IPOPT runs)."""
     ms.free_topology()
     if warm is not None:
         ms.load_values(warm)
         ms.free_topology()
-        result = ms.solve(backend=backend, initialize=False, restarts=(), screen=False, options=options, mesh="fixed")
+        result = ms.solve(initialize=False, restarts=(), screen=False, near_start=near_start, mesh="fixed")
         return result, result.ipopt_runs
     if start is not None:
         ms.NS.set_value(start[0])
         ms.NP.set_value(start[1])
-    result = ms.solve(backend=backend, screen=False, mesh="fixed")
+    result = ms.solve(screen=False, mesh="fixed")
     return result, result.ipopt_runs
 
 
 FREED = "the integer optimum's trajectory with NS, NP freed"
 
 
-def freed_relaxations(ms, warm, objective, *, backend=None):
+def freed_relaxations(ms, warm, objective):
     """The relaxed optimum started from an integer optimum's trajectory ``warm`` (its objective
     ``objective``) with NS, NP freed, which can only improve on it: kept near the start first
-    (NEAR_START); with IPOPT's defaults if that still ends worse than the integer point.  Yields
-    (result, IPOPT runs) of each solve, ``ms`` holding its values."""
+    (emodel.mission.refinement.NEAR_START); with IPOPT's defaults if that still ends worse than the
+    integer point.  Yields (result, IPOPT runs) of each solve, ``ms`` holding its values."""
     better = ms.objective_info.better
-    for options in (NEAR_START, None):
-        freed, runs = relaxed_design(ms, warm=warm, backend=backend, options=options)
+    for near_start in (True, False):
+        freed, runs = relaxed_design(ms, warm=warm, near_start=near_start)
         yield freed, runs
         if freed.ok and not better(objective, freed.summary["objective"]):
             return
@@ -136,8 +129,8 @@ class DesignProblem:
     up to three: warm start, steady start, climb-and-glide start).
     """
 
-    def __init__(self, ms, backend, jobs=1):
-        self.ms, self.backend, self.jobs = ms, backend, jobs
+    def __init__(self, ms, jobs=1):
+        self.ms, self.jobs = ms, jobs   # ms solves with its own solver settings (ms.solver)
         ms.free_topology()
         self.variables = integer_variables(ms)
         # fixed at a point or free in a node's box, they stay decision variables of one translation
@@ -205,7 +198,7 @@ class DesignProblem:
                     self.ms.NS.set_value(self.root_start[0])
                     self.ms.NP.set_value(self.root_start[1])
             # after loading warm values, clip them into this node's box
-            result, runs = warm_then_cold(self.ms, warm, self.backend, after_load=lambda: self._set_box(bounds))
+            result, runs = warm_then_cold(self.ms, warm, after_load=lambda: self._set_box(bounds))
             self.ipopt_runs += runs
             self.evaluations += 1
             if root:
@@ -245,7 +238,7 @@ class DesignProblem:
         if type(self).evaluate is not DesignProblem.evaluate:   # a subclass scores points its own way
             return [self.evaluate(point) for point in points]
         todo = list(dict.fromkeys(key for key in map(self._key, points) if key not in self.evaluated))
-        results = solve_each(self.ms, [(self._fix(key), {"backend": self.backend}) for key in todo], self.jobs)
+        results = solve_each(self.ms, [(self._fix(key), {}) for key in todo], self.jobs)
         for key, result in zip(todo, results):
             self.ipopt_runs += result.ipopt_runs
             self.evaluations += 1
@@ -265,12 +258,12 @@ class DesignProblem:
         return self._screened[(int(point["NS"]), int(point["NP"]))]
 
 
-def integer_design(ms, *, backend=None, progress=True, enumerate_all=False, problem=None, keep_on_interrupt=False):
+def integer_design(ms, *, progress=True, enumerate_all=False, problem=None, keep_on_interrupt=False):
     """Branch and bound (or enumeration) for integer NS, NP (and any user integer Var) over their box,
     then the integer polish.  ``result.problem`` keeps the DesignProblem (its counters).
     ``keep_on_interrupt``: Ctrl-C during branch and bound or the polish returns the best integer
     point found so far with status 'interrupted' (otherwise KeyboardInterrupt goes on up)."""
-    problem = problem or DesignProblem(ms, backend)
+    problem = problem or DesignProblem(ms)
     bounds = dict(problem.box)
     sense = ms.sense
     if enumerate_all:
@@ -364,26 +357,26 @@ def _pin_at(variables, point, warm=None):
     return prepare
 
 
-def _solve_each_at(ms, variables, points, warm, backend, jobs):
+def _solve_each_at(ms, variables, points, warm, jobs):
     """Solve ``ms`` (pinned) at each integer point on its mesh from ``warm``, ``jobs`` side by side
     (emodel.parallel.forked.solve_each: the same results as one after another); a point whose solve
     fails is solved again from the steady starts.  Returns [(result, IPOPT runs)] in order."""
     from emodel.parallel.forked import solve_each
 
-    near = {"backend": backend, "initialize": False, "restarts": (), "options": NEAR_START}
+    near = {"initialize": False, "restarts": (), "near_start": True}
     results = solve_each(ms, [(_pin_at(variables, p, warm), near) for p in points], jobs)
     out = []
     for point, result in zip(points, results):
         runs = result.ipopt_runs
         if not result.ok:
             _pin_at(variables, point)(ms)
-            result = ms.solve(backend=backend, screen=False, mesh="fixed")
+            result = ms.solve(screen=False, mesh="fixed")
             runs += result.ipopt_runs
         out.append((result, runs))
     return out
 
 
-def on_final_mesh(problem, point, search_objective, settings, *, backend=None, rounds=3) -> FinalMesh:
+def on_final_mesh(problem, point, search_objective, settings, *, rounds=3) -> FinalMesh:
     """Refine the integer optimum ``point`` of the search (on the starting mesh) until its answer passes
     its own checks (``Mission.solve(mesh=settings)``: adaptive refinement of each start), then compare
     it with its integer neighbours (one variable +- 1, inside the box and past the steady-flight
@@ -401,7 +394,7 @@ def on_final_mesh(problem, point, search_objective, settings, *, backend=None, r
     ms.fix_topology(NS=point["NS"], NP=point["NP"])
     out = FinalMesh(None, dict(point), search_objective)
     try:
-        result = ms.solve(backend=backend, screen=False, mesh=settings)
+        result = ms.solve(screen=False, mesh=settings)
         out.ipopt_runs += result.ipopt_runs
         out.solves += 1
         out.result = result
@@ -423,8 +416,7 @@ def on_final_mesh(problem, point, search_objective, settings, *, backend=None, r
                         continue
                     seen.add(problem._key(cand))
                     candidates.append(cand)
-            for cand, (r, runs) in zip(candidates, _solve_each_at(twin, variables, candidates, warm, backend,
-                                                                   problem.jobs)):
+            for cand, (r, runs) in zip(candidates, _solve_each_at(twin, variables, candidates, warm, problem.jobs)):
                 out.ipopt_runs += runs
                 out.solves += 1
                 value = r.summary["objective"] if r.ok else None
@@ -438,7 +430,7 @@ def on_final_mesh(problem, point, search_objective, settings, *, backend=None, r
             out.moved.append(dict(out.point))
             cand, _, r = best
             out.point = cand
-            refined = refinement.refine(r, settings, backend=backend)
+            refined = refinement.refine(r, settings)
             out.ipopt_runs += sum(1 for _ in (refined.mesh_history or {}).get("passes", [])[1:])
             out.result = refined
     except KeyboardInterrupt:
@@ -446,28 +438,29 @@ def on_final_mesh(problem, point, search_objective, settings, *, backend=None, r
     return out
 
 
-def refine_choice(mission, aircraft, point, objective, *, box=None, nfe=None, scheme=None, ncp=None, backend=None,
+def refine_choice(mission, aircraft, point, objective, *, box=None, nfe=None, scheme=None, ncp=None, solver=None,
                   jobs=None, mesh=None, mesh_tol=None) -> dict | None:
     """A study's choice on the starting mesh (``point``, e.g. a sweep's best grid point, scored
     ``objective`` there) refined and compared with its integer neighbours inside ``box`` ({'NS': (lo,
     hi), 'NP': (lo, hi)}, default the aircraft's design box) on its final mesh, as ``design`` does with
     branch and bound's optimum (:func:`on_final_mesh`; it moves to a better neighbour).  Returns
     {'json': FinalMesh.as_dict plus 'NS', 'NP', 'objective' (on the final mesh), 'result': the
-    Result} or None with ``mesh`` 'fixed' (the starting mesh only)."""
+    Result} or None with ``mesh`` 'fixed' (the starting mesh only).  ``solver``: SolverSettings or a
+    backend name (emodel.solver.SolverSettings)."""
     from emodel.mission.library import build_mission
     from emodel.mission.refinement import MeshSettings
     from emodel.parallel.forked import resolve_jobs
     from emodel.params import load_aircraft
 
     ac = aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)
-    ms = build_mission(mission, ac, nfe=nfe, scheme=scheme, ncp=ncp)
+    ms = build_mission(mission, ac, nfe=nfe, scheme=scheme, ncp=ncp, solver=solver)
     settings = MeshSettings.of(ms.mesh if mesh is None else mesh, tol=mesh_tol)
     if not settings.adaptive:
         return None
-    problem = DesignProblem(ms, backend, jobs=resolve_jobs(jobs))
+    problem = DesignProblem(ms, jobs=resolve_jobs(jobs))
     if box is not None:
         problem.box = {**problem.box, **{k: (int(lo), int(hi)) for k, (lo, hi) in box.items()}}
-    final = on_final_mesh(problem, {k: int(v) for k, v in point.items()}, float(objective), settings, backend=backend)
+    final = on_final_mesh(problem, {k: int(v) for k, v in point.items()}, float(objective), settings)
     if final.result is None or not final.result.ok:
         return {"json": {"status": final.result.status if final.result is not None else "interrupted",
                          "NS": int(point["NS"]), "NP": int(point["NP"]), "objective": None},
@@ -475,13 +468,14 @@ def refine_choice(mission, aircraft, point, objective, *, box=None, nfe=None, sc
     return {"json": final.answer(problem.variables, sum(p.nfe for p in ms.phases)), "result": final.result}
 
 
-def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend=None, esc_model=None,
+def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, solver=None, esc_model=None,
            progress=True, plot=None, jobs=None, mesh=None, mesh_tol=None):
     """The main job: the relaxed optimum (best of several starts), the integer optimum,
     their gap, the IPOPT runs spent, and a report.  Returns a dict with 'json' and
     'report' (text), and the Results of both optima.  ``jobs``: point solves side by side
     (default: every core this process may use; 1: one after another, with the same results).
-    ``esc_model``: "current" or "power" (None: the aircraft's, Aircraft.with_esc_model).
+    ``esc_model``: "current" or "power" (None: the aircraft's, Aircraft.with_esc_model).  ``solver``:
+    the backend and IPOPT options of every solve (emodel.solver.SolverSettings or a backend name).
 
     ``mesh`` ('auto', the default, or 'fixed'), ``mesh_tol``: branch and bound searches on the
     starting mesh (``nfe``); with 'auto' its integer optimum is then refined until its answer passes
@@ -495,10 +489,10 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
     from emodel.steady import design_point
 
     ac = (aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)).with_esc_model(esc_model)
-    ms = build_mission(mission, ac, nfe=nfe, scheme=scheme, ncp=ncp)
+    ms = build_mission(mission, ac, nfe=nfe, scheme=scheme, ncp=ncp, solver=solver)
     settings = MeshSettings.of(ms.mesh if mesh is None else mesh, tol=mesh_tol)
     info = ms.objective_info
-    problem = DesignProblem(ms, backend, jobs=resolve_jobs(jobs))
+    problem = DesignProblem(ms, jobs=resolve_jobs(jobs))
 
     # Relaxed optimum, first start: the paper's design method (MODEL.md s.10), as the
     # relaxation of the whole box that branch and bound solves first.
@@ -510,7 +504,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         from emodel.solver.plugin import prepare
 
         ms.discretize()
-        prepare(ms.model, backend)
+        prepare(ms.model, ms.solver.backend)
     try:
         guess = guessing.result() if guessing is not None else None
         if guess is None:   # one after another, or the copy failed (a bad mission table raises here)
@@ -518,7 +512,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         problem.root_start = (float(guess["NS"]), float(guess["NP"]))
     except (KeyError, ValueError):
         pass   # the centre of the box
-    bnb = integer_design(ms, backend=backend, progress=progress, problem=problem, keep_on_interrupt=True)
+    bnb = integer_design(ms, progress=progress, problem=problem, keep_on_interrupt=True)
     root = problem.root_result
     if root is not None and root.ok:
         where = "the design method's steady-state guess" if problem.root_start else "the centre of the box"
@@ -530,8 +524,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         integer_result = problem.results.get(problem._key(bnb.point))
     final = None
     if bnb.point and not interrupted and settings.adaptive:
-        final = on_final_mesh(problem, {k: int(v) for k, v in bnb.point.items()}, float(bnb.objective), settings,
-                              backend=backend)
+        final = on_final_mesh(problem, {k: int(v) for k, v in bnb.point.items()}, float(bnb.objective), settings)
         problem.ipopt_runs += final.ipopt_runs
         interrupted = final.interrupted
         if final.result is not None and final.result.ok:
@@ -550,7 +543,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
             # start first; with IPOPT's defaults if that still ends worse than the integer point),
             # on the integer optimum's mesh.
             for freed, runs in freed_relaxations(where_ms, integer_result.warm_start,
-                                                 integer_result.summary["objective"], backend=backend):
+                                                 integer_result.summary["objective"]):
                 problem.ipopt_runs += runs
                 if freed.ok:
                     candidates.append((FREED, freed, where_ms.values()))
@@ -624,7 +617,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, backend
         from emodel.studies.thermal import study_without, thermal_design
 
         without = study_without(lambda aircraft: design(mission, aircraft, nfe=nfe, scheme=scheme, ncp=ncp,
-                                                        backend=backend, progress=False,
+                                                        solver=solver, progress=False,
                                                         jobs=jobs, mesh=mesh, mesh_tol=mesh_tol), ac)
         out_json["thermal"] = thermal_design(integer_result, integer_json, without and without["json"]["integer"],
                                              ipopt_runs=without and without["json"]["effort"]["ipopt_runs"])

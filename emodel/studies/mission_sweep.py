@@ -47,16 +47,17 @@ def _column(name, units):
 _MISSIONS: dict = {}
 
 
-def cached_mission(mission, aircraft, transcription, dynamic=False):
-    """The mission built once per process for (mission, aircraft, transcription, dynamic)."""
+def cached_mission(mission, aircraft, transcription, dynamic=False, solver=None):
+    """The mission built once per process for (mission, aircraft, transcription, dynamic, solver
+    settings)."""
     from emodel.mission.library import build_mission
 
-    key = (str(mission), _aircraft_key(aircraft), tuple(sorted(transcription.items())), dynamic)
+    key = (str(mission), _aircraft_key(aircraft), tuple(sorted(transcription.items())), dynamic, solver)
     ms = _MISSIONS.get(key)
     if ms is None:
         ac = _load(aircraft)
         d = ac.design
-        ms = _MISSIONS[key] = build_mission(mission, ac, NS=d.NS_min, NP=d.NP_min, dynamic=dynamic,
+        ms = _MISSIONS[key] = build_mission(mission, ac, NS=d.NS_min, NP=d.NP_min, dynamic=dynamic, solver=solver,
                                             **transcription)
         ms.discretize()
     return ms
@@ -89,10 +90,10 @@ def _summary_row(ms, result) -> dict:
     return row
 
 
-def solve_point(point, warm, *, mission, aircraft, transcription=None, backend=None, dynamic=False):
+def solve_point(point, warm, *, mission, aircraft, transcription=None, solver=None, dynamic=False):
     """Sweep worker: one grid point -> a table row (module level, so it pickles)."""
-    ms = cached_mission(mission, aircraft, transcription or {}, dynamic)
-    result, _ = solve_fixed(ms, point["NS"], point["NP"], warm, backend=backend)
+    ms = cached_mission(mission, aircraft, transcription or {}, dynamic, solver)
+    result, _ = solve_fixed(ms, point["NS"], point["NP"], warm)
     row = _summary_row(ms, result)
     row["warm"] = ms.values() if result.ok else None
     return row
@@ -103,11 +104,10 @@ def screen_point(point, *, aircraft, h, Q_B):
     return diagnose.screen_point(_load(aircraft), point["NS"], point["NP"], h, Q_B)
 
 
-def fingerprint(mission, aircraft, ms, *, backend, dynamic, screen, options=None) -> dict:
+def fingerprint(mission, aircraft, ms, *, dynamic, screen) -> dict:
     """What produced a sweep (see the module docstring), as flat JSON-able values."""
     from emodel.mission.library import mission_source
     from emodel.mission.mission import IPOPT_OPTIONS
-    from emodel.solver.backends import DEFAULT_BACKEND
     from emodel.version import __version__
 
     return {**mission_source(mission),
@@ -119,12 +119,13 @@ def fingerprint(mission, aircraft, ms, *, backend, dynamic, screen, options=None
             "aircraft_parameters_sha256": hashlib.sha256(repr(_load(aircraft)).encode()).hexdigest(),
             "screen": bool(screen), "dynamic": bool(dynamic),
             "transcription": "; ".join(f"{p.name}: {p.description}" for p in ms.phases),
-            "backend": backend or DEFAULT_BACKEND, "ipopt_options": json.dumps({**IPOPT_OPTIONS, **(options or {})}, sort_keys=True),
+            "backend": ms.solver.backend_name,
+            "ipopt_options": json.dumps(ms.solver.ipopt_options(IPOPT_OPTIONS), sort_keys=True),
             "objective": f"{ms.objective_info.sense} {ms.objective_info.label} [{ms.objective_info.units}]",
             "emodel_version": __version__}
 
 
-def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, scheme=None, ncp=None, backend=None,
+def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, scheme=None, ncp=None, solver=None,
                   esc_model=None, dynamic=False, jobs=1, executor=None, out=None, warm_start=False, progress=True,
                   plot=None, screen=True):
     """Response surface over NS x NP: a DataFrame with one row per grid point
@@ -138,8 +139,12 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, scheme=None, ncp=None
 
     ``aircraft``: a bundled name, a TOML path or an ``Aircraft`` (e.g. a
     ``dataclasses.replace`` of one, for parameter studies); ``esc_model``: "current" or "power"
-    (None: the aircraft's, Aircraft.with_esc_model).
+    (None: the aircraft's, Aircraft.with_esc_model); ``solver``: the backend and IPOPT options of
+    every point's solve (emodel.solver.SolverSettings or a backend name).
     """
+    from emodel.solver.settings import SolverSettings
+
+    solver = SolverSettings.of(solver)
     loaded = _load(aircraft)
     ac = loaded.with_esc_model(esc_model)   # it travels inside the aircraft, to every worker
     if ac is not loaded:   # another ESC model than the file's: the Aircraft itself is what a sweep of it is of
@@ -148,8 +153,8 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, scheme=None, ncp=None
     # a name or path is loaded by each worker; an Aircraft object (a frozen dataclass) is pickled to it
     shipped = str(aircraft) if isinstance(aircraft, (str, Path)) else ac
     fn = functools.partial(solve_point, mission=str(mission), aircraft=shipped, transcription=transcription,
-                           backend=backend, dynamic=dynamic)
-    ms = cached_mission(mission, aircraft, transcription, dynamic)  # this process's copy
+                           solver=solver, dynamic=dynamic)
+    ms = cached_mission(mission, aircraft, transcription, dynamic, solver)  # this process's copy
     screen_fn = None
     if screen and ms.steady_start is not None:
         h0, Q0 = ms.steady_start
@@ -158,8 +163,7 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, scheme=None, ncp=None
     sense = ms.sense
     df = sweep(fn, {"NS": list(ns), "NP": list(np_)}, jobs=jobs, executor=executor, out=out, progress=progress,
                warm_start=warm_start, screen=screen_fn, sense=sense,
-               fingerprint=fingerprint(mission, aircraft, ms, backend=backend, dynamic=dynamic,
-                                       screen=screen) if out is not None else None,
+               fingerprint=fingerprint(mission, aircraft, ms, dynamic=dynamic, screen=screen) if out is not None else None,
                columns=row_columns(ms), every_status=_every_status(ms))
     info = ms.objective_info
     df.attrs["sense"] = sense

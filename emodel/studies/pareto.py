@@ -52,8 +52,8 @@ class EpsilonProblem(TargetProblem):
     """The integer problem of one epsilon level: relaxations on the campaign (with B's bound), integer
     points scored by the two standalone missions' evaluations (``scorers``, shared across levels)."""
 
-    def __init__(self, campaign, scorers, first, second, epsilon, *, backend=None, limits=None, root=None):
-        super().__init__(campaign, backend, limits)
+    def __init__(self, campaign, scorers, first, second, epsilon, *, limits=None, root=None):
+        super().__init__(campaign, limits)
         self.scorers, self.first, self.second, self.epsilon = scorers, first, second, epsilon
         self.second_sense = scorers[second].ms.sense
         self.root = root if root is not None else {}   # the last root relaxation's values, across levels
@@ -121,8 +121,8 @@ def non_dominated(points, senses, key=lambda p: p):
 class CellFront:
     """The front of one cell: its campaign, scorers, levels and points."""
 
-    def __init__(self, aircraft, missions, transcription, *, backend, limits, jobs=1):
-        self.campaign = Campaign(aircraft, name="_and_".join(_label(m) for m in missions))
+    def __init__(self, aircraft, missions, transcription, *, limits, solver=None, jobs=1):
+        self.campaign = Campaign(aircraft, name="_and_".join(_label(m) for m in missions), solver=solver)
         keys = []   # the campaign's block names (a mission file's stem), which key everything below
         for name in missions:
             self.campaign.add(name, **transcription)
@@ -130,9 +130,9 @@ class CellFront:
         limits.constrain(self.campaign)
         self.campaign.optimize(keys[0])
         # each mission alone, within the limits, to score designs and to bound the cell's ideal point
-        self.scorers = {key: TargetProblem(within(standalone(self.campaign, key), limits), backend, limits, jobs)
+        self.scorers = {key: TargetProblem(within(standalone(self.campaign, key), limits), limits, jobs)
                         for key in keys}
-        self.missions, self.backend, self.limits = tuple(keys), backend, limits
+        self.missions, self.limits = tuple(keys), limits
         self.levels: list[dict] = []
         self.points: list[dict] = []
         self.root: dict = {}    # the root relaxation's values, carried from one level to the next
@@ -177,10 +177,9 @@ class CellFront:
         epsilon = None
         try:
             for _ in range(MAX_LEVELS):
-                problem = EpsilonProblem(self.campaign, self.scorers, first, second, epsilon, backend=self.backend,
-                                         limits=self.limits, root=self.root)
-                bnb = integer_design(self.campaign, backend=self.backend, progress=progress, problem=problem,
-                                     keep_on_interrupt=True)
+                problem = EpsilonProblem(self.campaign, self.scorers, first, second, epsilon, limits=self.limits,
+                                         root=self.root)
+                bnb = integer_design(self.campaign, progress=progress, problem=problem, keep_on_interrupt=True)
                 self.relaxation_runs += problem.ipopt_runs
                 self.relaxation_solves += problem.evaluations
                 level = {"epsilon": epsilon, "status": bnb.status, "relaxations": problem.evaluations, "point": None}
@@ -249,13 +248,14 @@ class CellFront:
 
 
 def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=None, esc_model=None,
-                 backend=None, limits=None, prune=True, progress=False, rtol=PARETO_RTOL, jobs=1, mesh=None,
+                 solver=None, limits=None, prune=True, progress=False, rtol=PARETO_RTOL, jobs=1, mesh=None,
                  mesh_tol=None):
     """The front of ``missions`` = (A, B), ready names or mission files, over integer designs of
     ``aircraft`` (and over ``cells``, catalogue names, if given).  Returns a dict with 'json', 'report'
     and 'fronts' ({cell name: CellFront}).  ``jobs``: where the missions' own point solves run (a
     number, or an ``emodel.studies.cluster`` Cluster; the same results).  ``esc_model``: "current" or
-    "power" (None: the aircraft's, Aircraft.with_esc_model).
+    "power" (None: the aircraft's, Aircraft.with_esc_model).  ``solver``: the backend and IPOPT options of
+    every solve (emodel.solver.SolverSettings or a backend name).
 
     The front is searched on the starting mesh (one mesh for every design); with ``mesh`` 'auto' (the
     default) each design on it is then solved again by each mission with its mesh refined
@@ -269,7 +269,7 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
     and without the limit, and the designs only the front without it has.  That second search costs
     about as much as the first (the report says how much)."""
     def search(aircraft, mesh=mesh):
-        return _search(aircraft, missions, cells=cells, nfe=nfe, scheme=scheme, ncp=ncp, backend=backend,
+        return _search(aircraft, missions, cells=cells, nfe=nfe, scheme=scheme, ncp=ncp, solver=solver,
                        limits=limits, prune=prune, progress=progress, rtol=rtol, jobs=jobs, mesh=mesh,
                        mesh_tol=mesh_tol)
 
@@ -317,7 +317,7 @@ def _add_thermal(j, fronts, without):
         t["ends"][name] = thermal_design(results, here, other)
     j["thermal"] = t
 
-def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, prune, progress, rtol, jobs, mesh,
+def _search(aircraft, missions, *, cells, nfe, scheme, ncp, solver, limits, prune, progress, rtol, jobs, mesh,
             mesh_tol):
     """pareto_front's search on ``aircraft`` as it is (with or without the temperature), its front
     refined with ``mesh`` 'auto'."""
@@ -337,8 +337,8 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, pru
         except ValueError as exc:
             skipped[cell.name] = str(exc)
             continue
-        fronts[cell.name] = CellFront(limited, tuple(map(str, missions)), transcription, backend=backend,
-                                      limits=limits, jobs=jobs)
+        fronts[cell.name] = CellFront(limited, tuple(map(str, missions)), transcription, limits=limits,
+                                      solver=solver, jobs=jobs)
     names = [_label(m) for m in missions]
     some = next(iter(fronts.values()), None)
     if some is None:
@@ -387,7 +387,7 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, pru
     own = {}
     if not interrupted:
         try:
-            own = _own_optima(fronts, merged, list(some.missions), senses, backend, progress)
+            own = _own_optima(fronts, merged, list(some.missions), senses, progress)
         except KeyboardInterrupt:   # the front is complete; only the missions' own optima are missing
             interrupted = ["each mission's own optimum"]
         merged = complete_front(merged, own, list(some.missions), senses)
@@ -395,7 +395,7 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, pru
     refined = None
     if not interrupted and settings.adaptive and merged:
         try:
-            refined = refine_front(fronts, merged, list(some.missions), senses, settings, backend)
+            refined = refine_front(fronts, merged, list(some.missions), senses, settings)
         except KeyboardInterrupt:   # the front is complete; its refined values are missing
             interrupted = ["the front's refinement"]
     out = _json(fronts, ideals, status, skipped, merged, names, infos, limits, aircraft, some, own)
@@ -416,7 +416,7 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, backend, limits, pru
     return {"json": out, "report": pareto_report(out, MAX_LEVELS), "fronts": fronts}
 
 
-def refine_front(fronts, merged, keys, senses, settings, backend):
+def refine_front(fronts, merged, keys, senses, settings):
     """Each front design solved again by each mission (``keys``) with its mesh refined until its own
     checks pass (``Mission.solve(mesh=settings)``), from the steady-state starts as its search score:
     per design {key: campaign_design.refined_entry, 'dominated'}, 'dominated' True when another front
@@ -429,11 +429,11 @@ def refine_front(fronts, merged, keys, senses, settings, backend):
         for key in keys:
             target = fronts[p["cell"]].scorers[key].ms   # the mission alone, or in a campaign of its pack limits
             if isinstance(target, Campaign):
-                refined = refine_missions(target, p["NS"], p["NP"], settings, backend=backend)["missions"]
+                refined = refine_missions(target, p["NS"], p["NP"], settings)["missions"]
                 entry[key] = next(iter(refined.values()))
             else:
                 target.fix_topology(NS=p["NS"], NP=p["NP"])
-                entry[key] = refined_entry(target.solve(backend=backend, screen=False, mesh=settings))
+                entry[key] = refined_entry(target.solve(screen=False, mesh=settings))
         out.append(entry)
     values = [[e[k]["objective"] for k in keys] for e in out]
     for k, (entry, v) in enumerate(zip(out, values)):
@@ -461,7 +461,7 @@ def complete_front(merged, own, keys, senses):
     return merged
 
 
-def _own_optima(fronts, merged, keys, senses, backend, progress):
+def _own_optima(fronts, merged, keys, senses, progress):
     """Each mission's own integer optimum in the cell of its end of the front, by branch and bound
     on its scorer (the mission alone within the limits, as ``design`` solves it; the scores the front
     made are reused), and whether the other mission flies that design.  A front holds only designs
@@ -473,7 +473,7 @@ def _own_optima(fronts, merged, keys, senses, backend, progress):
         sign = -1.0 if senses[k] == "max" else 1.0
         end = min(merged, key=lambda p: sign * p["values"][key])
         front = fronts[end["cell"]]
-        bnb = integer_design(front.scorers[key].ms, backend=backend, progress=progress, problem=front.scorers[key])
+        bnb = integer_design(front.scorers[key].ms, progress=progress, problem=front.scorers[key])
         if bnb.point is None:
             continue
         point = {"NS": int(bnb.point["NS"]), "NP": int(bnb.point["NP"])}
