@@ -127,7 +127,7 @@ def _refined_best(df, objective, args, ac, ns, np_, grid, mesh):
     try:
         return refine_choice(args.mission, ac, {"NS": int(best["NS"]), "NP": int(best["NP"])}, float(best["objective"]),
                              box={"NS": (min(ns), max(ns)), "NP": (min(np_), max(np_))}, solver=args.backend,
-                             jobs=args.jobs, **grid, **mesh)
+                             jobs=args.jobs, transcription={**grid, **mesh})
     except KeyboardInterrupt:   # Ctrl-C in the refinement: the sweep's table is complete
         return {"json": {"status": "interrupted"}, "result": None}
 

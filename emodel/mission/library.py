@@ -184,16 +184,20 @@ def _check_signature(build, path):
 
 
 def build_mission(name_or_path, aircraft, *, NS=None, NP=None, esc_model=None, dynamic=False,
-                  nfe=None, scheme=None, ncp=None, mesh=None, mesh_tol=None, thermal=None, solver=None, **options):
+                  nfe=None, scheme=None, ncp=None, mesh=None, mesh_tol=None, thermal=None, solver=None,
+                  transcription=None, **options):
     """Build a ready mission (by name) or a mission file for ``aircraft``; then set
     the starting mesh (``nfe``), the scheme (``scheme``, ``ncp``) of every phase and how solve()
     refines the mesh (``mesh``: 'auto' or 'fixed', ``mesh_tol``) if given.  ``esc_model``: "current"
     or "power" (None: the aircraft's, Aircraft.with_esc_model).  ``thermal``: model the cells'
     temperature or not (docs/MODEL.md s.12; None: as the aircraft says, Aircraft.with_thermal).
-    ``solver``: the mission's solver settings (emodel.solver.SolverSettings or a backend name; None:
+    ``transcription``: an emodel.mission.Transcription (or a dict of its fields) under ``nfe``,
+    ``scheme``, ``ncp``, ``mesh``, ``mesh_tol``.  ``solver``: the mission's solver settings (emodel.solver.SolverSettings or a backend name; None:
     as the file leaves them).  ``options``: further keyword arguments the file's build() accepts."""
     from emodel.mission.mission import Mission
+    from emodel.mission.transcription import Transcription
 
+    asked = Transcription.of(transcription, nfe=nfe, scheme=scheme, ncp=ncp, mesh=mesh, mesh_tol=mesh_tol)
     # they travel inside the aircraft, so every Mission the file builds has them
     if esc_model is not None:
         aircraft = aircraft.with_esc_model(esc_model)
@@ -227,8 +231,7 @@ def build_mission(name_or_path, aircraft, *, NS=None, NP=None, esc_model=None, d
     if len(objectives) != 1 or mission.objective_info is None:
         raise MissionFileError(f"{path}: the mission has {len(objectives)} objectives; it needs exactly one "
                                "(mission.minimize(...) or mission.maximize(...))")
-    if nfe is not None or scheme is not None or ncp is not None or mesh is not None or mesh_tol is not None:
-        mission.set_transcription(nfe=nfe, scheme=scheme, ncp=ncp, mesh=mesh, mesh_tol=mesh_tol)
+    asked.apply(mission)
     if solver is not None:
         mission.use_solver(solver)
     mission.source = label

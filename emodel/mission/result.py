@@ -346,8 +346,9 @@ class Result:
         out["units"] = self.units
         out["active_constraints"] = list(self.active)
         out["diagnosis"] = list(self.diagnosis)
-        out["transcription"] = [{"phase": p.name, "scheme": p.scheme, "nfe": p.nfe, "ncp": p.ncp,
-                                 "nodes": p.nodes} for p in self.mission.phases]
+        from emodel.mission.transcription import phases
+
+        out["transcription"] = phases(self.mission, nodes=True)
         out["checks"] = _json_value(self.checks)
         extensions = self.extensions()
         if extensions:

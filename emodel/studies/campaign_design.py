@@ -13,6 +13,7 @@ import math
 
 from emodel.mission.campaign import Campaign, CampaignError
 from emodel.mission.mission import Mission
+from emodel.mission.transcription import copy_phases, phases
 from emodel.search.bnb import NodeResult
 from emodel.studies.design import DesignProblem, integer_design, node_result, relaxed_design, solve_fixed
 from emodel.studies.pack_limits import PackLimits
@@ -170,8 +171,7 @@ def standalone(campaign, name):
     source, options = recipe
     ms = campaign.missions[name]
     alone = build_mission(source, campaign.aircraft, solver=campaign.solver, **options)
-    for mine, theirs in zip(alone.phases, ms.phases):
-        mine.set_transcription(nfe=theirs.nfe, scheme=theirs.scheme, ncp=theirs.ncp)
+    copy_phases(alone, phases(ms))
     return alone
 
 

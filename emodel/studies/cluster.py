@@ -25,18 +25,20 @@ __all__ = ["Cluster", "ClusterError", "connect", "mission_recipe", "rebuild_miss
 
 def rebuild_mission(source, aircraft, dynamic, transcription, solver=None):
     """On a worker: the mission ``source`` for ``aircraft`` (which carries the ESC model), each phase on
-    its ``(nfe, scheme, ncp)``, solving with ``solver`` (its SolverSettings)."""
+    its entry of ``transcription`` (emodel.mission.transcription.phases), solving with ``solver`` (its
+    SolverSettings)."""
     from emodel.mission.library import build_mission
+    from emodel.mission.transcription import copy_phases
 
     ms = build_mission(source, aircraft, dynamic=dynamic, solver=solver)
-    for phase, (nfe, scheme, ncp) in zip(ms.phases, transcription):
-        phase.set_transcription(nfe=nfe, scheme=scheme, ncp=ncp)
+    copy_phases(ms, transcription)
     return ms
 
 
 def mission_recipe(ms):
     """A picklable ``recipe()`` that builds ``ms`` again, or None for a mission without a source."""
     from emodel.mission.library import READY
+    from emodel.mission.transcription import phases
 
     source = getattr(ms, "source", None)
     if source is None or not hasattr(ms, "phases"):
@@ -44,7 +46,7 @@ def mission_recipe(ms):
     if source not in READY:
         source = os.path.abspath(source)   # a worker's working folder is not this one's
     return functools.partial(rebuild_mission, source, ms.aircraft, bool(getattr(ms, "dynamic", False)),
-                             tuple((ph.nfe, ph.scheme, ph.ncp) for ph in ms.phases), ms.solver)
+                             phases(ms), ms.solver)
 
 
 def connect(address: str, *, timeout: float = 20.0) -> Cluster:

@@ -30,6 +30,7 @@ import numpy as np
 
 from emodel import pyo
 from emodel.mission import diagnose
+from emodel.mission.transcription import Transcription, phases
 from emodel.search.bnb import NodeResult, branch_and_bound, enumerate_box
 from emodel.solver.nlp import pin
 from emodel.studies.reports import design_report
@@ -316,8 +317,7 @@ class FinalMesh:
     def as_dict(self, variables) -> dict:
         r = self.result
         return {"intervals": sum(p.nfe for p in r.mission.phases),
-                "transcription": [{"phase": p.name, "scheme": p.scheme, "nfe": p.nfe, "ncp": p.ncp}
-                                  for p in r.mission.phases],
+                "transcription": phases(r.mission),
                 "converged": (r.mesh_history or {}).get("converged"),
                 "search_objective": self.search_objective,
                 "neighbours": [{**{k: int(v) for k, v in n["point"].items()}, "objective": n["objective"],
@@ -438,23 +438,24 @@ def on_final_mesh(problem, point, search_objective, settings, *, rounds=3) -> Fi
     return out
 
 
-def refine_choice(mission, aircraft, point, objective, *, box=None, nfe=None, scheme=None, ncp=None, solver=None,
-                  jobs=None, mesh=None, mesh_tol=None) -> dict | None:
+def refine_choice(mission, aircraft, point, objective, *, box=None, transcription=None, solver=None,
+                  jobs=None) -> dict | None:
     """A study's choice on the starting mesh (``point``, e.g. a sweep's best grid point, scored
     ``objective`` there) refined and compared with its integer neighbours inside ``box`` ({'NS': (lo,
     hi), 'NP': (lo, hi)}, default the aircraft's design box) on its final mesh, as ``design`` does with
     branch and bound's optimum (:func:`on_final_mesh`; it moves to a better neighbour).  Returns
     {'json': FinalMesh.as_dict plus 'NS', 'NP', 'objective' (on the final mesh), 'result': the
-    Result} or None with ``mesh`` 'fixed' (the starting mesh only).  ``solver``: SolverSettings or a
-    backend name (emodel.solver.SolverSettings)."""
+    Result} or None with the transcription's ``mesh`` 'fixed' (the starting mesh only).  ``transcription``:
+    the study's (emodel.mission.Transcription: the starting mesh, the scheme, the refinement);
+    ``solver``: SolverSettings or a backend name (emodel.solver.SolverSettings)."""
     from emodel.mission.library import build_mission
-    from emodel.mission.refinement import MeshSettings
     from emodel.parallel.forked import resolve_jobs
     from emodel.params import load_aircraft
 
     ac = aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)
-    ms = build_mission(mission, ac, nfe=nfe, scheme=scheme, ncp=ncp, solver=solver)
-    settings = MeshSettings.of(ms.mesh if mesh is None else mesh, tol=mesh_tol)
+    asked = Transcription.of(transcription)
+    ms = build_mission(mission, ac, transcription=asked.of_phases(), solver=solver)
+    settings = asked.mesh_settings(ms.mesh)
     if not settings.adaptive:
         return None
     problem = DesignProblem(ms, jobs=resolve_jobs(jobs))
@@ -482,15 +483,15 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, solver=
     its own checks and compared with its integer neighbours on that final mesh
     (:func:`on_final_mesh`), and the relaxed optimum is solved there too, so that the two optima and
     their gap are on one mesh."""
-    from emodel.mission.refinement import MeshSettings
     from emodel.mission.library import build_mission
     from emodel.params import load_aircraft
     from emodel.parallel.forked import in_child, resolve_jobs
     from emodel.steady import design_point
 
     ac = (aircraft if not isinstance(aircraft, str) else load_aircraft(aircraft)).with_esc_model(esc_model)
-    ms = build_mission(mission, ac, nfe=nfe, scheme=scheme, ncp=ncp, solver=solver)
-    settings = MeshSettings.of(ms.mesh if mesh is None else mesh, tol=mesh_tol)
+    asked = Transcription(nfe=nfe, scheme=scheme, ncp=ncp, mesh=mesh, mesh_tol=mesh_tol)
+    ms = build_mission(mission, ac, transcription=asked.of_phases(), solver=solver)
+    settings = asked.mesh_settings(ms.mesh)
     info = ms.objective_info
     problem = DesignProblem(ms, jobs=resolve_jobs(jobs))
 
@@ -604,8 +605,7 @@ def design(mission, aircraft="bwb6", *, nfe=None, scheme=None, ncp=None, solver=
     effort["final_mesh_solves"] = final.solves if final is not None else 0
     out_json = {"mission": str(mission), "aircraft": ac.name, "cell": ac.cell.name, "esc_model": ms.aircraft.esc_model,
                 "formulation": ac.formulation,
-                "transcription": [{"phase": p.name, "scheme": p.scheme, "nfe": p.nfe, "ncp": p.ncp}
-                                  for p in ms.phases],
+                "transcription": phases(ms),
                 "mesh": {"mode": settings.mode, "tol": settings.tol, "objective_tol": settings.objective_tol,
                          "search_intervals": sum(p.nfe for p in ms.phases),
                          "final": final.as_dict(problem.variables) if final is not None and final.result is not None

@@ -18,6 +18,7 @@ import json
 from pathlib import Path
 
 from emodel.mission import diagnose
+from emodel.mission.transcription import Transcription
 from emodel.studies.design import solve_fixed
 from emodel.search.sweep import sweep
 
@@ -52,13 +53,13 @@ def cached_mission(mission, aircraft, transcription, dynamic=False, solver=None)
     settings)."""
     from emodel.mission.library import build_mission
 
-    key = (str(mission), _aircraft_key(aircraft), tuple(sorted(transcription.items())), dynamic, solver)
+    key = (str(mission), _aircraft_key(aircraft), transcription, dynamic, solver)
     ms = _MISSIONS.get(key)
     if ms is None:
         ac = _load(aircraft)
         d = ac.design
         ms = _MISSIONS[key] = build_mission(mission, ac, NS=d.NS_min, NP=d.NP_min, dynamic=dynamic, solver=solver,
-                                            **transcription)
+                                            transcription=transcription)
         ms.discretize()
     return ms
 
@@ -92,7 +93,7 @@ def _summary_row(ms, result) -> dict:
 
 def solve_point(point, warm, *, mission, aircraft, transcription=None, solver=None, dynamic=False):
     """Sweep worker: one grid point -> a table row (module level, so it pickles)."""
-    ms = cached_mission(mission, aircraft, transcription or {}, dynamic, solver)
+    ms = cached_mission(mission, aircraft, transcription or Transcription(), dynamic, solver)
     result, _ = solve_fixed(ms, point["NS"], point["NP"], warm)
     row = _summary_row(ms, result)
     row["warm"] = ms.values() if result.ok else None
@@ -149,7 +150,7 @@ def mission_sweep(mission, aircraft, *, ns, np_, nfe=None, scheme=None, ncp=None
     ac = loaded.with_esc_model(esc_model)   # it travels inside the aircraft, to every worker
     if ac is not loaded:   # another ESC model than the file's: the Aircraft itself is what a sweep of it is of
         aircraft = ac
-    transcription = {k: v for k, v in (("nfe", nfe), ("scheme", scheme), ("ncp", ncp)) if v is not None}
+    transcription = Transcription(nfe=nfe, scheme=scheme, ncp=ncp)   # on the starting mesh (module docstring)
     # a name or path is loaded by each worker; an Aircraft object (a frozen dataclass) is pickled to it
     shipped = str(aircraft) if isinstance(aircraft, (str, Path)) else ac
     fn = functools.partial(solve_point, mission=str(mission), aircraft=shipped, transcription=transcription,

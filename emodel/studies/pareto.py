@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 
 from emodel.mission.campaign import Campaign
+from emodel.mission.transcription import Transcription
 from emodel.search.bnb import NodeResult
 from emodel.studies.campaign_design import TargetProblem, relaxed_estimate, standalone, within
 from emodel.studies.design import CERTIFICATE, integer_design
@@ -125,7 +126,7 @@ class CellFront:
         self.campaign = Campaign(aircraft, name="_and_".join(_label(m) for m in missions), solver=solver)
         keys = []   # the campaign's block names (a mission file's stem), which key everything below
         for name in missions:
-            self.campaign.add(name, **transcription)
+            self.campaign.add(name, **transcription.of_phases())
             keys.append(list(self.campaign.missions)[-1])
         limits.constrain(self.campaign)
         self.campaign.optimize(keys[0])
@@ -268,16 +269,18 @@ def pareto_front(aircraft, missions, *, cells=None, nfe=None, scheme=None, ncp=N
     ``json['thermal']`` can compare the two fronts: each end (each mission's best design both fly) with
     and without the limit, and the designs only the front without it has.  That second search costs
     about as much as the first (the report says how much)."""
-    def search(aircraft, mesh=mesh):
-        return _search(aircraft, missions, cells=cells, nfe=nfe, scheme=scheme, ncp=ncp, solver=solver,
-                       limits=limits, prune=prune, progress=progress, rtol=rtol, jobs=jobs, mesh=mesh,
-                       mesh_tol=mesh_tol)
+    asked = Transcription(nfe=nfe, scheme=scheme, ncp=ncp, mesh=mesh, mesh_tol=mesh_tol)
+
+    def search(aircraft, transcription=asked):
+        return _search(aircraft, missions, cells=cells, transcription=transcription, solver=solver, limits=limits,
+                       prune=prune, progress=progress, rtol=rtol, jobs=jobs)
 
     aircraft = aircraft.with_esc_model(esc_model)   # None: the aircraft's; it travels inside the aircraft
     out = search(aircraft)
     j = out["json"]
     if aircraft.thermal_enabled and j["front"] and not j["interrupted"]:
-        _add_thermal(j, out["fronts"], study_without(lambda ac: search(ac, mesh="fixed"), aircraft))
+        fixed = Transcription.of(asked, mesh="fixed")   # the fronts compare on the starting mesh
+        _add_thermal(j, out["fronts"], study_without(lambda ac: search(ac, fixed), aircraft))
         out["report"] = pareto_report(j, MAX_LEVELS)
     return out
 
@@ -317,17 +320,15 @@ def _add_thermal(j, fronts, without):
         t["ends"][name] = thermal_design(results, here, other)
     j["thermal"] = t
 
-def _search(aircraft, missions, *, cells, nfe, scheme, ncp, solver, limits, prune, progress, rtol, jobs, mesh,
-            mesh_tol):
+def _search(aircraft, missions, *, cells, transcription, solver, limits, prune, progress, rtol, jobs):
     """pareto_front's search on ``aircraft`` as it is (with or without the temperature), its front
-    refined with ``mesh`` 'auto'."""
-    from emodel.mission.refinement import MeshSettings, default_mode
+    refined with the transcription's ``mesh`` 'auto'."""
+    from emodel.mission.refinement import default_mode
     from emodel.params import load_cell
 
     if len(missions) != 2 or missions[0] == missions[1]:
         raise ValueError(f"a Pareto front takes two different missions, got {', '.join(map(str, missions))}")
     limits = limits or PackLimits()
-    transcription = {k: v for k, v in (("nfe", nfe), ("scheme", scheme), ("ncp", ncp)) if v is not None}
     cell_list = [load_cell(c) if isinstance(c, str) else c for c in cells] if cells else [aircraft.cell]
     fronts, ideals, skipped = {}, {}, {}
     for cell in cell_list:
@@ -391,7 +392,7 @@ def _search(aircraft, missions, *, cells, nfe, scheme, ncp, solver, limits, prun
         except KeyboardInterrupt:   # the front is complete; only the missions' own optima are missing
             interrupted = ["each mission's own optimum"]
         merged = complete_front(merged, own, list(some.missions), senses)
-    settings = MeshSettings.of(mesh if mesh is not None else default_mode(), tol=mesh_tol)
+    settings = transcription.mesh_settings(default_mode())
     refined = None
     if not interrupted and settings.adaptive and merged:
         try:
