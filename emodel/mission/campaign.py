@@ -39,7 +39,6 @@ import contextlib
 import time
 from pathlib import Path
 
-import numpy as np
 from pyomo.core.expr.visitor import identify_variables
 
 from emodel import pyo
@@ -48,7 +47,7 @@ from emodel.components.pack import declare_topology
 from emodel.mission import diagnose
 from emodel.mission.mission import EXCURSIONS_M, IPOPT_OPTIONS, Mission, Objective, _check_finite, _is_relation
 from emodel.mission.phase import MissionError, _identifier, finite
-from emodel.mission.problem import Problem, Start
+from emodel.mission.problem import Answer, Problem, Start
 from emodel.mission.result import _STATUS, Result
 
 DESIGN, COUPLED = "the shared design", "several missions"
@@ -491,10 +490,11 @@ def _own_objective(campaign, name):
         objective.deactivate()
 
 
-class CampaignResult:
-    """The outcome of a campaign solve: ``status``, ``ok``, ``summary`` (objective, NS, NP, each
-    mission's own objective, the requirements), ``missions`` (a :class:`Result` per mission, with its
-    trajectory), ``ipopt_runs``; ``report()`` and ``as_dict()``."""
+class CampaignResult(Answer):
+    """The outcome of a campaign solve (emodel.mission.problem.Answer, as a mission's Result):
+    ``status``, ``ok``, ``summary`` (objective, NS, NP, each mission's own objective, the
+    requirements), ``missions`` (a :class:`Result` per mission, with its trajectory), ``ipopt_runs``;
+    ``report()``, ``to_dict()`` (also ``as_dict()``) and ``to_json()``."""
 
     def __init__(self, campaign, status, message, iterations, seconds, *, ipopt_runs=0, diagnosis=(),
                  screened=False, missions=None):
@@ -543,18 +543,14 @@ class CampaignResult:
                    diagnosis=[reason], screened=True)
 
     @property
-    def ok(self) -> bool:
-        return self.status == "optimal"
+    def problem(self):
+        """The Campaign solved (emodel.mission.problem.Answer)."""
+        return self.campaign
 
     def warnings(self) -> list[str]:
         """Every mission's checks that say its answer may not mean what it seems (``Result.warnings``),
         each line prefixed by the mission's name."""
         return [f"{name}: {w}" for name, r in self.missions.items() for w in r.warnings()] if self.ok else []
-
-    def restore(self):
-        """Write this result's values back into the campaign's free variables if it was solved again since."""
-        if not np.array_equal(self.campaign.values(), self._values, equal_nan=True):
-            self.campaign.load_values(self._values)
 
     def _summary(self) -> dict:
         c = self.campaign
@@ -570,16 +566,14 @@ class CampaignResult:
             out["diagnosis"] = "; ".join(self.diagnosis)
         return out
 
-    @property
-    def objective(self) -> dict:
-        return self.campaign.objective_info.as_dict(self.summary["objective"])
-
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         s = self.summary
         return {"campaign": self.campaign.model.name, "aircraft": self.campaign.aircraft.name,
                 "cell": self.campaign.aircraft.cell.name, "status": self.status, "NS": s["NS"], "NP": s["NP"],
                 "objective": self.objective, "missions": s["missions"], "requirements": s["requirements"],
                 "ipopt_runs": self.ipopt_runs, "message": self.message, "diagnosis": s.get("diagnosis")}
+
+    as_dict = to_dict   # the name the studies' JSON used first
 
     def report(self) -> str:
         s, o = self.summary, self.objective

@@ -25,7 +25,7 @@ from emodel import pyo
 from emodel.mission.phase import MissionError, finite
 from emodel.solver.settings import SolverSettings
 
-__all__ = ["Problem", "Start", "Starts", "WHOLE_CELLS_TOL"]
+__all__ = ["Answer", "Problem", "Start", "Starts", "WHOLE_CELLS_TOL"]
 
 # A held NS or NP within this of a whole number is that number (branch and bound's integrality
 # tolerance, emodel.studies.campaign_design.INTEGRAL_TOL); farther off, it is not a pack.
@@ -63,6 +63,46 @@ class Starts:
     iterations: int
     runs: int
     ahead: object = None   # what the ``ahead`` handle computed, when the first start is the one kept
+
+
+class Answer:
+    """What a problem's solve returns, one contract for both (issue 20): a Mission's
+    :class:`~emodel.mission.result.Result`, a Campaign's :class:`~emodel.mission.campaign.CampaignResult`
+    (which holds a Result per mission).  ``status`` ('optimal', 'infeasible', 'max_iterations',
+    'time_limit', 'failed'), ``message``, ``iterations``, ``ipopt_runs``, ``solve_seconds``,
+    ``diagnosis`` (why a point is not optimal), ``summary``; :attr:`ok`, :attr:`objective`,
+    :meth:`restore`, :meth:`warnings`, :meth:`report`, :meth:`to_dict`, :meth:`to_json`.  A subclass
+    sets ``problem`` (the Mission or Campaign solved), ``status``, ``summary`` (with 'objective') and
+    ``_values`` (every variable's value at the answer)."""
+
+    @property
+    def ok(self) -> bool:
+        """True when the solve ended at a (local) optimum."""
+        return self.status == "optimal"
+
+    @property
+    def objective(self) -> dict:
+        """{'name', 'sense', 'units', 'value'}: value None unless the solve is optimal."""
+        return self.problem.objective_info.as_dict(self.summary["objective"])
+
+    def restore(self):
+        """Write this answer's values back into the problem's free variables if it was solved again
+        since (they stay: a warm start)."""
+        if not np.array_equal(self.problem.values(), self._values, equal_nan=True):
+            self.problem.load_values(self._values)
+
+    def warnings(self) -> list[str]:
+        """The checks' lines that say the answer may not mean what it seems (none by default)."""
+        return []
+
+    def to_dict(self) -> dict:   # pragma: no cover - each answer has its own
+        raise NotImplementedError
+
+    def to_json(self) -> str:
+        """:meth:`to_dict` as JSON."""
+        import json
+
+        return json.dumps(self.to_dict())
 
 
 class Problem:

@@ -12,12 +12,12 @@ the Hamiltonian from the NLP's multipliers (``Result.costates()``) and, after
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 
 import numpy as np
 
 from emodel import pyo
+from emodel.mission.problem import Answer
 
 TC = pyo.TerminationCondition
 
@@ -44,7 +44,7 @@ class ResultError(ValueError):
     """A result asked for something it does not have (a trajectory of a point never solved)."""
 
 
-class Result:
+class Result(Answer):
     """status ('optimal', 'infeasible', 'max_iterations', 'time_limit', 'failed'),
     ``objective`` (name, sense, units, value), ``summary`` (dict, units in
     ``units``), ``trajectory`` (DataFrame), ``active`` (the limits and path
@@ -92,8 +92,9 @@ class Result:
                    [reason], screened=True)
 
     @property
-    def ok(self) -> bool:
-        return self.status == "optimal"
+    def problem(self):
+        """The Mission solved (emodel.mission.problem.Answer)."""
+        return self.mission
 
     @property
     def active(self) -> list[str]:
@@ -112,11 +113,9 @@ class Result:
         return self._values
 
     def restore(self):
-        """Write this result's values back into the model's free variables if it was solved again
-        since (they stay: a warm start).  Fixed variables keep the values a later solve fixed them
-        at; reading the result goes through :meth:`_restored`, which sets those too."""
-        if not np.array_equal(self.mission.values(), self._values, equal_nan=True):
-            self.mission.load_values(self._values)
+        """Answer.restore: fixed variables keep the values a later solve fixed them at; reading the
+        result goes through :meth:`_restored`, which sets those too."""
+        super().restore()
 
     @contextlib.contextmanager
     def _restored(self):
@@ -135,11 +134,7 @@ class Result:
             for v, old, _ in held:
                 v.set_value(old, skip_validation=True)
 
-    # -- the objective and the summary -----------------------------------------------
-    @property
-    def objective(self) -> dict:
-        """{'name', 'sense', 'units', 'value'}: value None unless the solve is optimal."""
-        return self.mission.objective_info.as_dict(self.summary["objective"])
+    # -- the summary -----------------------------------------------------------------
 
     @property
     def units(self) -> dict:
@@ -381,9 +376,6 @@ class Result:
                 if entry:
                     out.append({"phase": p.name, **entry})
         return out
-
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict())
 
     def __repr__(self):
         s = self.summary

@@ -93,3 +93,34 @@ def test_a_mission_and_a_campaign_hold_their_design_and_warm_start_alike():
         free = np.array([not v.fixed for v in problem._var_list()])
         problem.load_values(np.where(np.isfinite(values), values + 1.0, np.nan))
         assert np.allclose(problem.values(), np.where(free, values + 1.0, values), equal_nan=True)   # fixed ones stay
+
+
+def test_a_mission_and_a_campaign_answer_with_one_contract():
+    # one result type (issue 20): a Mission's Result and a Campaign's CampaignResult are both Answers; the
+    # campaign's answer at one design is each mission's own solve there (Campaign.solve's decomposition),
+    # so its missions' objectives are the missions' own Results' to the last digit
+    import json
+
+    from emodel.mission.problem import Answer
+
+    ms = emodel.build_mission("climb", AC, NS=12, NP=16, nfe=8, mesh="fixed")
+    alone = ms.solve()
+    campaign = Campaign(AC, NS=12, NP=16)
+    campaign.add("climb", nfe=8)
+    campaign.optimize("climb")
+    together = campaign.solve()
+    for answer, problem in ((alone, ms), (together, campaign)):
+        assert isinstance(answer, Answer) and answer.problem is problem
+        assert answer.ok and answer.status == "optimal"
+        assert answer.objective["value"] == answer.summary["objective"]
+        assert json.loads(answer.to_json()) == json.loads(json.dumps(answer.to_dict()))
+        assert isinstance(answer.warnings(), list) and answer.report()
+    assert together.objective["value"] == alone.objective["value"]
+    assert together.missions["climb"].objective == alone.objective
+    # restore: the answer's values back in its problem after another solve moved them
+    kept = together.problem.values()
+    campaign.fix_topology(NS=11, NP=16)
+    campaign.solve()
+    together.restore()
+    free = np.array([not v.fixed for v in campaign._var_list()])
+    assert np.array_equal(campaign.values()[free], kept[free], equal_nan=True)
