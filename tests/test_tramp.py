@@ -102,7 +102,8 @@ BACKEND_BOUNDARY = {"emodel.mission.mission.Mission.solve", "emodel.mission.miss
 # cluster's worker).  pareto._search is pareto_front's body (it runs twice: with and without the
 # temperature), CellFront the constructor of the campaign it searches.
 SOLVER_BOUNDARY = {"emodel.mission.mission.Mission", "emodel.mission.campaign.Campaign",
-                   "emodel.mission.library.build_mission", "emodel.studies.design.design",
+                   "emodel.mission.library.build_mission", "emodel.mission.campaign_files.build_campaign",
+                   "emodel.studies.design.design",
                    "emodel.studies.design.refine_choice", "emodel.studies.cells.design_cells",
                    "emodel.studies.cells.design_campaign_cells", "emodel.studies.pareto.pareto_front",
                    "emodel.studies.campaign_design.campaign_design", "emodel.studies.mission_sweep.mission_sweep",

@@ -47,10 +47,12 @@ def _resolve(name_or_path) -> Path:
                            "(or give a path to a campaign .py file)")
 
 
-def build_campaign(name_or_path, aircraft, *, esc_model=None, nfe=None, scheme=None, ncp=None) -> Campaign:
+def build_campaign(name_or_path, aircraft, *, esc_model=None, nfe=None, scheme=None, ncp=None,
+                   solver=None) -> Campaign:
     """Build a ready campaign (by name) or a campaign file for ``aircraft`` (with the ESC model
     ``esc_model`` if given: Aircraft.with_esc_model); every error in the file is one MissionFileError
-    line naming it."""
+    line naming it.  ``solver``: the campaign's solver settings (emodel.solver.SolverSettings or a
+    backend name; None: as the file leaves them), which its missions take too."""
     if esc_model is not None:   # it travels inside the aircraft to every mission
         aircraft = aircraft.with_esc_model(esc_model)
     path = _resolve(name_or_path)
@@ -82,5 +84,7 @@ def build_campaign(name_or_path, aircraft, *, esc_model=None, nfe=None, scheme=N
     if campaign.objective_info is None:
         raise MissionFileError(f"{path}: the campaign has no objective (campaign.optimize(name), "
                                "campaign.weighted({...}) or campaign.minimize/maximize(expr))")
+    if solver is not None:
+        campaign.use_solver(solver)
     campaign.source = path.stem
     return campaign

@@ -81,6 +81,12 @@ def test_a_campaigns_missions_solve_as_the_campaign_does():
     assert {ms.solver for ms in campaign.missions.values()} == {SolverSettings("casadi", {"max_iter": 77})}
 
 
+def test_a_campaign_file_built_with_settings_gives_them_to_its_missions():
+    campaign = emodel.build_campaign("range_with_climb_and_reserve", AC, nfe=6, solver="cyipopt")
+    assert campaign.solver == SolverSettings("cyipopt")
+    assert {ms.solver for ms in campaign.missions.values()} == {SolverSettings("cyipopt")}
+
+
 def test_a_bad_solver_value_is_a_type_error_that_says_what_it_takes():
     with pytest.raises(TypeError, match="an emodel.solver.SolverSettings, a backend name or None, got int"):
         emodel.build_mission("climb", AC, solver=3)
