@@ -130,8 +130,9 @@ def _campaign_cells(args, build, ac, cells, limits, title):
 
     with cluster(args) as workers:
         out = design_campaign_cells(build, ac, cells, limits=limits, solver=args.backend, prune=not args.no_prune,
-                                    progress=not args.no_progress, jobs=workers or 1)
-    study_notes(out, args, ac, compared="the cells' designs")
+                                    progress=not args.no_progress, jobs=workers or 1, mesh=args.mesh,
+                                    mesh_tol=args.mesh_tol)
+    study_notes(out, args, ac, compared="the cells' designs", refined=(out["json"].get("mesh") or {}).get("mode") == "auto")
     emit(json.dumps(out["json"]) if args.json else out["report"])
     if args.plot and out["result"] is not None:
         from emodel.studies.choice_plots import plot_cells

@@ -345,9 +345,9 @@ def study_notes(out, args, ac, *, compared="the designs", refined=False):
     out["json"]["formulation"] = ac.formulation
     notes = [f"formulation: {ac.formulation}"]
     if not refined:
-        notes.append(f"mesh: {compared} compared on the starting mesh ({per_phase}), not refined (adaptive refinement "
-                     "is design's: `emodel design` refines one mission's integer optimum and compares its neighbours "
-                     "on its final mesh)")
+        why = " (--mesh fixed; with --mesh auto the study's choice is refined)" if getattr(args, "mesh", None) == "fixed" \
+            else ""
+        notes.append(f"mesh: {compared} compared on the starting mesh ({per_phase}), not refined{why}")
     lines = out["report"].split("\n")
     out["report"] = "\n".join(lines[:1] + notes + lines[1:])   # under the report's first line, as design's
     return out

@@ -210,6 +210,20 @@ def refine_missions(campaign, NS, NP, settings) -> dict:
     return {"refined": True, "missions": out}
 
 
+def mesh_at_design(campaign, NS, NP, settings) -> dict:
+    """A study's ``mesh`` entry for ``campaign``'s answer at the integer design (NS, NP): with
+    ``settings`` adaptive, each mission refined there (:func:`refine_missions`: {'mode', 'tol',
+    'refined': True, 'missions'}); otherwise, or for a campaign whose missions cannot be built alone or
+    whose requirements couple them, {'mode', 'tol', 'refined': False, 'reason'}.  Ctrl-C goes up."""
+    entry = {"mode": settings.mode, "tol": settings.tol}
+    if not settings.adaptive:
+        return {**entry, "refined": False, "reason": "mesh fixed"}
+    try:
+        return {**entry, **refine_missions(campaign, NS, NP, settings)}
+    except CampaignError as exc:   # a mission added as a Mission object cannot be built alone
+        return {**entry, "refined": False, "reason": str(exc)}
+
+
 def refined_entry(result) -> dict:
     """What a study reports of a design's answer on its refined mesh: the objective (None if not
     optimal), the status, the intervals, whether the refinement converged, the warnings of its checks."""
@@ -321,15 +335,12 @@ def campaign_design(campaign, *, solver=None, limits=None, progress=False, enume
     out["mesh"] = {"mode": settings.mode, "tol": settings.tol, "refined": False, "reason": "mesh fixed"}
     if result is not None and result.ok and settings.adaptive and not interrupted:
         try:
-            out["mesh"] = {"mode": settings.mode, "tol": settings.tol,
-                           **refine_missions(campaign, bnb.point["NS"], bnb.point["NP"], settings)}
+            out["mesh"] = mesh_at_design(campaign, bnb.point["NS"], bnb.point["NP"], settings)
         except KeyboardInterrupt:
             if not keep_on_interrupt:
                 raise
             interrupted, out["interrupted"], out["interrupted_in"] = True, True, "the refinement at the design found"
             out["mesh"]["reason"] = "interrupted"
-        except CampaignError as exc:   # a mission added as a Mission object cannot be built alone
-            out["mesh"]["reason"] = str(exc)
         if out["mesh"]["refined"]:
             effort["refined_solves"] = len(out["mesh"]["missions"])
     # each mission's own checks (resimulation, chattering, Hamiltonian), as design reports them

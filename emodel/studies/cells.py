@@ -29,13 +29,13 @@ import dataclasses
 from emodel.mission.mission import Mission
 from emodel.search.bnb import NodeResult
 from emodel.studies.campaign_design import (
-    ReferencesInterrupted, TargetProblem, built_with, limited, relaxed_estimate, set_references,
+    ReferencesInterrupted, TargetProblem, built_with, limited, mesh_at_design, relaxed_estimate, set_references,
 )
 from emodel.studies.design import (
     CERTIFICATE, FREED, freed_relaxations, integer_design, node_result, on_final_mesh, solve_fixed,
 )
 from emodel.studies.pack_limits import PackLimits
-from emodel.studies.reports import cells_report
+from emodel.studies.reports import campaign_mesh_line, cells_report
 from emodel.studies.thermal import study_without, temperature, thermal_design
 
 # A relaxed estimate of this NLP can fall short of its own cell's integer optimum: range over NS is
@@ -307,7 +307,8 @@ def _search_cells(build, aircraft, cells, *, limits, prune, prune_margin, progre
     return {"json": out, "report": cells_report(out), "entries": ranked}
 
 
-def design_campaign_cells(build, aircraft, cells, *, limits=None, solver=None, prune=True, progress=False, jobs=1):
+def design_campaign_cells(build, aircraft, cells, *, limits=None, solver=None, prune=True, progress=False, jobs=1,
+                          mesh=None, mesh_tol=None):
     """The best (cell, NS, NP) of a campaign (``build(aircraft)`` gives it for an aircraft, its mesh chosen):
     :func:`design_cells`, and the campaign solved at the chosen design.  A weighted campaign's references
     are the aircraft's own cell's optima, one set for every cell, so that the normalised losses compare
@@ -316,21 +317,26 @@ def design_campaign_cells(build, aircraft, cells, *, limits=None, solver=None, p
     the chosen design's CampaignResult (None when no cell has a design).  Ctrl-C in the references:
     those found, no cell searched; in the solve at the chosen design: the design, no solution there
     (``json['interrupted_in']`` says which).  An ``aircraft`` that models the cells' temperature: as
-    :func:`design_cells`, the whole study (references included) again without it.  ``solver``: as for
-    :func:`design_cells`."""
+    :func:`design_cells`, the whole study (references included) again without it (on the starting
+    meshes, where the two compare).  ``solver``: as for :func:`design_cells`.
+
+    ``mesh`` ('auto', the default: the missions' own, or 'fixed'), ``mesh_tol``: the cells are compared on the
+    missions' starting meshes; with 'auto' each mission is then solved again at the chosen design with its
+    mesh refined (campaign_design.mesh_at_design, as ``campaign_design`` does): ``json['mesh']``."""
     build = built_with(build, solver)
 
-    def study(aircraft):
-        return _campaign_cells(build, aircraft, cells, limits=limits, prune=prune, progress=progress, jobs=jobs)
+    def study(aircraft, mesh=mesh):
+        return _campaign_cells(build, aircraft, cells, limits=limits, prune=prune, progress=progress, jobs=jobs,
+                               mesh=mesh, mesh_tol=mesh_tol)
 
     out = study(aircraft)
     if aircraft.thermal_enabled and out["result"] is not None and _complete(out["json"]):
-        _add_thermal(out, out["result"], study_without(study, aircraft))
+        _add_thermal(out, out["result"], study_without(lambda ac: study(ac, mesh="fixed"), aircraft))
     out["report"] = cells_report(out["json"]) + "".join(f"\n\n{part}" for part in out.pop("solution_report"))
     return out
 
 
-def _campaign_cells(build, aircraft, cells, *, limits, prune, progress, jobs):
+def _campaign_cells(build, aircraft, cells, *, limits, prune, progress, jobs, mesh=None, mesh_tol=None):
     """design_campaign_cells' study on ``aircraft`` as it is; the report's parts after the search's
     (the solution's or the interruption's) in 'solution_report'."""
     limits = limits or PackLimits()
@@ -369,7 +375,36 @@ def _campaign_cells(build, aircraft, cells, *, limits, prune, progress, jobs):
         out["json"]["chosen"]["campaign"] = result.as_dict()
         out["solution_report"].append(result.report())
         out["result"] = result
+        if result.ok:
+            _refine_chosen_campaign(out, chosen, mesh, mesh_tol)
     return out
+
+
+def _refine_chosen_campaign(out, chosen, mesh, mesh_tol):
+    """The chosen design's campaign solved again mission by mission with each mesh refined
+    (campaign_design.mesh_at_design): ``json['mesh']`` and a line of the solution report, the refined
+    missions' warnings after it."""
+    from emodel.mission.refinement import MeshSettings
+
+    campaign, point = chosen.problem.ms, {k: int(v) for k, v in chosen.bnb.point.items()}
+    settings = MeshSettings.of(mesh if mesh is not None else next(iter(campaign.missions.values())).mesh,
+                               tol=mesh_tol)
+    try:
+        entry = mesh_at_design(campaign, point["NS"], point["NP"], settings)
+    except KeyboardInterrupt:
+        out["json"]["interrupted_in"] = "the refinement at the chosen design"
+        out["json"]["mesh"] = {"mode": settings.mode, "tol": settings.tol, "refined": False, "reason": "interrupted"}
+        out["solution_report"].append("INTERRUPTED (Ctrl-C) while the missions were refined at the chosen design: "
+                                      "its answer is on the starting meshes")
+        return
+    out["json"]["mesh"] = {**entry, "cell": chosen.cell.name}
+    line = campaign_mesh_line(entry, point, searched="the cells searched")
+    if line:
+        out["solution_report"].append("\n".join([line] + [
+            f"warning (mission {n}, refined mesh) {w}" for n, m in entry.get("missions", {}).items()
+            for w in m["warnings"]]))
+    if entry["refined"]:
+        out["json"]["effort"]["refined_solves"] = len(entry["missions"])
 
 
 def _design_json(entry, NS, NP, objective, info):

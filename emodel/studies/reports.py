@@ -84,6 +84,21 @@ def _front_mesh_text(j) -> str:
                "no front design is dominated on the refined values"))
 
 
+def campaign_mesh_line(m, design, *, searched="the design searched") -> str | None:
+    """The report's line on a campaign's answer at its integer ``design`` ({'NS', 'NP'}) refined mission by
+    mission (``m``: campaign_design.mesh_at_design's entry), or on why it was not; None with nothing to say."""
+    if m.get("refined"):
+        return (f"mesh: {searched} on the missions' starting meshes; at {design['NS']} x {design['NP']} each mission "
+                "solved again alone, with the requirements on it, its mesh refined: " + ", ".join(
+                    f"{n} " + (f"{r['objective']:.6g}" if r["objective"] is not None else r["status"])
+                    + f" ({r['intervals']} intervals, {'converged' if r['converged'] else 'NOT converged'}, "
+                    + (f"{len(r['warnings'])} warning(s) below)" if r["warnings"] else "its checks pass)")
+                    for n, r in m["missions"].items()))
+    if m.get("mode") == "auto" and design is not None and m.get("reason") != "interrupted":
+        return f"mesh: the design's answer is on the missions' starting meshes, not refined: {m['reason']}"
+    return None
+
+
 def final_mesh_text(final, search_intervals, *, searched="branch and bound searched", what="the integer optimum",
                     box="the box", checks="checks in its report") -> str:
     """The report's line on a search's choice refined and compared with its neighbours on its final mesh
@@ -121,16 +136,9 @@ def campaign_design_report(j, solution=None, warnings=()):
         report = f"campaign {name}: no integer design found before the interruption"
     if j["interrupted"]:
         report = f"{INTERRUPTED}\n{report}" if stage in (None, "the search") else f"INTERRUPTED (Ctrl-C)\n{report}"
-    m = j.get("mesh") or {}
-    if m.get("refined"):
-        report += (f"\nmesh: the design searched on the missions' starting meshes; at {i['NS']} x {i['NP']} each mission "
-                   "solved again alone, with the requirements on it, its mesh refined: " + ", ".join(
-                       f"{n} " + (f"{r['objective']:.6g}" if r["objective"] is not None else r["status"])
-                       + f" ({r['intervals']} intervals, {'converged' if r['converged'] else 'NOT converged'}, "
-                       + (f"{len(r['warnings'])} warning(s) below)" if r["warnings"] else "its checks pass)")
-                       for n, r in m["missions"].items()))
-    elif m.get("mode") == "auto" and i is not None and m.get("reason") != "interrupted":
-        report += f"\nmesh: the design's answer is on the missions' starting meshes, not refined: {m['reason']}"
+    line = campaign_mesh_line(j.get("mesh") or {}, i)
+    if line:
+        report += f"\n{line}"
     if j.get("thermal"):
         report += "".join(f"\n{line}" for line in thermal_lines(j["thermal"], o, "the integer design"))
     e = j["effort"]
@@ -234,7 +242,7 @@ def cells_report(j):
                                      checks=f"{len(warned)} warning(s) below" if warned else "its checks pass")
                      + "; the cells were compared on the starting mesh")
         lines += [f"warning (chosen design, final mesh): {w}" for w in warned]
-    elif (j.get("mesh") or {}).get("mode") == "auto":
+    elif (j.get("mesh") or {}).get("mode") == "auto" and "refined" not in j["mesh"]:   # a campaign's: its own lines
         lines.append("mesh: refining the chosen design did not end optimal "
                      f"({j['mesh'].get('status', 'interrupted')}): its values are the starting mesh's")
     lines.append(f"effort: {e['nlp_solves']} NLP solves, {e['ipopt_runs']} IPOPT runs over {len(j['cells'])} cells"

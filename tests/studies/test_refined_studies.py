@@ -113,6 +113,37 @@ def test_a_campaign_whose_requirement_couples_its_missions_says_it_is_not_refine
     assert out["refined"] is False and "couples its missions" in out["reason"]
 
 
+def test_campaign_cells_refines_each_mission_at_the_chosen_design():
+    """campaign --cells: the cells are compared on the starting meshes, then each mission is solved again
+    at the chosen design with its mesh refined.  Source: each mission built alone for the chosen cell and
+    refined by Mission.solve(mesh="auto") there (no campaign or study code): the same objective."""
+    from emodel.studies.cells import design_campaign_cells
+
+    def build(ac):
+        campaign = emodel.Campaign(ac, name="two")
+        campaign.add("max_range", nfe=10)
+        campaign.add("climb", nfe=10)
+        campaign.optimize("max_range")
+        return campaign
+
+    ac = boxed(AC, (11, 12), (15, 16))
+    out = design_campaign_cells(build, ac, ["NCR18650B"], mesh="auto")
+    chosen, mesh = out["json"]["chosen"], out["json"]["mesh"]
+    assert mesh["refined"] and mesh["cell"] == chosen["cell"] == "NCR18650B"
+    assert out["json"]["effort"]["refined_solves"] == 2
+    for name in ("max_range", "climb"):
+        alone = build_mission(name, ac, NS=chosen["NS"], NP=chosen["NP"], nfe=10).solve(mesh="auto")
+        assert mesh["missions"][name]["objective"] == pytest.approx(alone.summary["objective"], rel=1e-9)
+        assert mesh["missions"][name]["converged"]
+    assert f"at {chosen['NS']} x {chosen['NP']} each mission solved again alone" in out["report"]
+    # with the mesh fixed, nothing is solved again and the entry says why
+    from emodel.mission.refinement import MeshSettings
+    from emodel.studies.campaign_design import mesh_at_design
+
+    assert mesh_at_design(build(ac), chosen["NS"], chosen["NP"], MeshSettings.of("fixed")) == {
+        "mode": "fixed", "tol": mesh["tol"], "refined": False, "reason": "mesh fixed"}
+
+
 def test_design_cells_refines_its_chosen_design_and_compares_its_neighbours_there(capsys):
     """max_range with the power ESC, two cells within 4 kg of cells at 20 intervals: the chosen design is
     refined on the mission built again for its cell, scored as Mission.solve refines it there, and
