@@ -13,6 +13,7 @@ The integer optimum is the one ``design`` chooses with the default (its final me
 the paper's formulation (the aircraft without its [rate_limits]).
 
 Usage: python scripts/bench_mesh.py [--missions max_range climb ...] [--paper] [--reference 1920]
+                                    [--no-optimum | --optimum-only]
 """
 from __future__ import annotations
 
@@ -66,6 +67,7 @@ def main(argv=None):
     ap.add_argument("--paper", action="store_true", help="the paper's formulation (no rate limits)")
     ap.add_argument("--reference", type=int, default=1920, help="intervals of the uniform reference mesh")
     ap.add_argument("--no-optimum", action="store_true", help="only (10, 6), not the integer optimum")
+    ap.add_argument("--optimum-only", action="store_true", help="only the integer optimum, not (10, 6)")
     args = ap.parse_args(argv)
     aircraft = emodel.load_aircraft("bwb6")
     if args.paper:
@@ -83,7 +85,7 @@ def main(argv=None):
                 points.append((chosen["NS"], chosen["NP"]))
             print(f"<!-- {mission}: design {time.perf_counter() - t0:.0f} s, integer optimum {points[1:]} -->",
                   flush=True)
-        for point in points:
+        for point in points[1:] if args.optimum_only else points:
             ref, ref_s = solve(mission, aircraft, point, mesh="fixed", reference=args.reference)
             value = ref.summary["objective"] if ref.ok else None
             where = f"{point[0]} x {point[1]}"
