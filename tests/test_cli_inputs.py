@@ -174,3 +174,29 @@ def test_the_command_line_offers_every_esc_model():
     from emodel.params import ESC
 
     assert options.ESC_MODELS == ESC.MODELS
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--ipopt", "max_iter"), "--ipopt: expected NAME=VALUE (e.g. max_iter=300), got 'max_iter'"),
+    (("--ipopt", "no_such_option=3"), "--ipopt: "),
+    (("--ipopt", "max_iter=many"), "--ipopt: "),
+    (("--ipopt", "tol=-1"), "--ipopt: IPOPT rejected option tol=-1.0: not a valid setting: tol is a real number"),
+])
+def test_a_bad_ipopt_option_is_refused_before_any_solve(capsys, args, message):
+    line = one_line_error(capsys, "solve", "--ns", "10", "--np", "6", "--mesh", "fixed", *args)
+    assert message in line
+    assert args[1].split("=")[0] in line   # it names the option IPOPT refused
+
+
+def test_an_ipopt_option_reaches_every_solve(capsys):
+    # IPOPT's own limit of 3 iterations: the solve ends at it instead of the optimum (a 10-interval climb
+    # takes tens of iterations), so the option was in the run that ended
+    code, out, err = run_main(capsys, "solve", "--mission", "climb", "--ns", "10", "--np", "6", "--nfe", "10",
+                              "--mesh", "fixed", "--ipopt", "max_iter=3", "--json")
+    result = json.loads(out)
+    assert result["status"] == "max_iterations", (result["status"], err)
+    assert result["iterations"] <= 3 * result["ipopt_runs"]
+    # a number written as an integer is the number IPOPT's real options take
+    code, out, err = run_main(capsys, "solve", "--mission", "climb", "--ns", "10", "--np", "6", "--nfe", "10",
+                              "--mesh", "fixed", "--ipopt", "tol=1", "--json")
+    assert code == 0 and json.loads(out)["status"] == "optimal", err

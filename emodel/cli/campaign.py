@@ -11,7 +11,7 @@ import sys
 from emodel.cli.options import emit, study_notes, write_output
 from emodel.cli.options import (
     FIGURE_SUFFIXES, UsageError, add_cell_choice, add_common, add_mesh, add_scheduler, aircraft, cell_list, check_limits,
-    cluster, output_path, pack_limits, transcription,
+    cluster, output_path, pack_limits, solver_settings, transcription,
 )
 
 
@@ -68,7 +68,7 @@ def cmd_pareto(args):
     for mission in missions:
         build_mission(mission, ac)   # a bad name or file fails here, unsolved
     with cluster(args) as workers:
-        out = pareto_front(ac, missions, cells=cells if args.cells else None, solver=args.backend,
+        out = pareto_front(ac, missions, cells=cells if args.cells else None, solver=solver_settings(args),
                            limits=limits, prune=not args.no_prune,
                            progress=not args.no_progress, jobs=workers or 1, **mesh)
     interrupted = bool(out["json"]["interrupted"])
@@ -104,7 +104,7 @@ def cmd_campaign(args):
     if args.cells:
         return _campaign_cells(args, build, ac, cells, limits, title=probe.model.name)
     with cluster(args) as workers:
-        out = campaign_design(limited(build, ac, limits), solver=args.backend, limits=limits,
+        out = campaign_design(limited(build, ac, limits), solver=solver_settings(args), limits=limits,
                               progress=not args.no_progress, keep_on_interrupt=True, jobs=workers or 1,
                               mesh=args.mesh, mesh_tol=args.mesh_tol,
                               rebuild=lambda aircraft: limited(build, aircraft, limits))
@@ -129,10 +129,11 @@ def _campaign_cells(args, build, ac, cells, limits, title):
     from emodel.studies.cells import design_campaign_cells
 
     with cluster(args) as workers:
-        out = design_campaign_cells(build, ac, cells, limits=limits, solver=args.backend, prune=not args.no_prune,
-                                    progress=not args.no_progress, jobs=workers or 1, mesh=args.mesh,
-                                    mesh_tol=args.mesh_tol)
-    study_notes(out, args, ac, compared="the cells' designs", refined=(out["json"].get("mesh") or {}).get("mode") == "auto")
+        out = design_campaign_cells(build, ac, cells, limits=limits, solver=solver_settings(args),
+                                    prune=not args.no_prune, progress=not args.no_progress, jobs=workers or 1,
+                                    mesh=args.mesh, mesh_tol=args.mesh_tol)
+    refined = (out["json"].get("mesh") or {}).get("mode") == "auto"   # its report says how, or why not
+    study_notes(out, args, ac, compared="the cells' designs", refined=refined)
     emit(json.dumps(out["json"]) if args.json else out["report"])
     if args.plot and out["result"] is not None:
         from emodel.studies.choice_plots import plot_cells

@@ -9,7 +9,7 @@ from emodel.cli.options import emit, study_notes, write_output
 from emodel.cli.options import (
     add_mesh,
     FIGURE_SUFFIXES, add_cell_choice, add_common, add_scheduler, aircraft, cell_list, check_limits, cluster,
-    output_path, pack_limits, positive_int, transcription,
+    output_path, pack_limits, positive_int, solver_settings, transcription,
 )
 
 
@@ -36,7 +36,7 @@ def cmd_design(args):
     from emodel.studies.design import design
 
     with cluster(args) as workers:
-        out = design(args.mission, aircraft(args), solver=args.backend, progress=not args.no_progress,
+        out = design(args.mission, aircraft(args), solver=solver_settings(args), progress=not args.no_progress,
                      jobs=workers or args.jobs, **transcription(args))
     emit(json.dumps(out["json"]) if args.json else out["report"])
     if args.plot and out["json"]["interrupted"]:
@@ -63,7 +63,7 @@ def cmd_design_cells(args):
         return build_mission(args.mission, aircraft, **mesh)
 
     with cluster(args) as workers:
-        out = design_cells(build, ac, cells, limits=limits, solver=args.backend, prune=not args.no_prune,
+        out = design_cells(build, ac, cells, limits=limits, solver=solver_settings(args), prune=not args.no_prune,
                            progress=not args.no_progress, jobs=workers or resolve_jobs(args.jobs))
     study_notes(out, args, ac, compared="the cells' designs", refined=bool((out["json"].get("mesh") or {}).get("final")))
     emit(json.dumps(out["json"]) if args.json else out["report"])

@@ -122,6 +122,9 @@ def add_common(p, *, mission=True):
     p.add_argument("--backend", choices=BACKENDS, default=None,
                    help="IPOPT front end: ipopt (default: emodel's callbacks on CasADi's Ipopt), cyipopt, "
                         "casadi (nlpsol)")
+    p.add_argument("--ipopt", action="append", default=[], metavar="NAME=VALUE", type=ipopt_option,
+                   help="an IPOPT option for every solve, laid over the mission's (e.g. --ipopt max_iter=300 "
+                        "--ipopt linear_solver=mumps); repeatable")
     p.add_argument("--esc-model", choices=ESC_MODELS, default=None,
                    help="ESC model (default: the aircraft file's)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
@@ -280,6 +283,44 @@ def check_topology(ac, NS, NP):
         if value is not None and not (lo <= value <= hi):
             raise UsageError(f"{label} = {value:g} is outside the design box [{lo}, {hi}] of aircraft {ac.name!r} "
                              f"(a pack needs at least {d.NS_min} cells in series and {d.NP_min} in parallel)")
+
+
+def ipopt_option(text):
+    """NAME=VALUE of ``--ipopt``: (name, the value's word), read by the option's type later."""
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE (e.g. max_iter=300), got {text!r}")
+    return name.strip(), value.strip()
+
+
+def _word(word):
+    """A value word as an int, else a float, else the word (when IPOPT cannot be asked its type)."""
+    for kind in (int, float):
+        try:
+            return kind(word)
+        except ValueError:
+            pass
+    return word
+
+
+def solver_settings(args):
+    """The solver settings of ``--backend`` and ``--ipopt`` (emodel.solver.SolverSettings), each value read
+    by its option's type and checked by IPOPT itself before anything is solved
+    (emodel.solver.backends.read_options)."""
+    from emodel.solver.backends import check_options, read_options
+    from emodel.solver.ipopt_options import OptionError
+    from emodel.solver.settings import SolverSettings
+
+    words = dict(getattr(args, "ipopt", None) or [])
+    try:
+        options = read_options(words) if words else {}
+        if options is None:   # no library to ask: the words as they parse
+            options = {key: _word(word) for key, word in words.items()}
+        if options:
+            check_options(options)   # and the lines of an option file one names
+        return SolverSettings(args.backend, options)
+    except (ValueError, OptionError) as exc:
+        raise UsageError(f"--ipopt: {exc}") from None
 
 
 def transcription(args):

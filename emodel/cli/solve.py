@@ -5,8 +5,8 @@ import argparse
 import sys
 
 from emodel.cli.options import (
-    add_mesh,
-    BACKENDS, FIGURE_SUFFIXES, add_common, aircraft, check_topology, emit, output_path, transcription, write_output,
+    BACKENDS, FIGURE_SUFFIXES, add_common, add_mesh, aircraft, check_topology, emit, output_path, solver_settings,
+    transcription, write_output,
 )
 
 
@@ -63,8 +63,8 @@ def _mission(args, ac, dynamic=False):
     from emodel.mission.library import build_mission
 
     check_topology(ac, args.ns, args.np)
-    return build_mission(args.mission, ac, NS=args.ns, NP=args.np, dynamic=dynamic, solver=args.backend,
-                         **transcription(args))
+    return build_mission(args.mission, ac, NS=args.ns, NP=args.np, dynamic=dynamic,
+                         solver=solver_settings(args), **transcription(args))
 
 
 def cmd_solve(args):

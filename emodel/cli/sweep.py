@@ -9,7 +9,8 @@ import time
 from emodel.cli.options import OutputError, add_mesh, emit, intervals_text, write_output
 from emodel.studies.reports import final_mesh_text
 from emodel.cli.options import (
-    FIGURE_SUFFIXES, add_common, add_scheduler, aircraft, check_topology, cluster, output_path, positive_int, transcription,
+    FIGURE_SUFFIXES, add_common, add_scheduler, aircraft, check_topology, cluster, output_path, positive_int,
+    solver_settings, transcription,
 )
 
 
@@ -75,7 +76,7 @@ def cmd_sweep(args):
     with cluster(args) as workers, _out_written():
         # --cell, --thermal and --esc-model travel in the aircraft
         source = ac if args.cell or args.thermal or args.esc_model else args.aircraft
-        df = mission_sweep(args.mission, source, ns=ns, np_=np_, solver=args.backend,
+        df = mission_sweep(args.mission, source, ns=ns, np_=np_, solver=solver_settings(args),
                            jobs=args.jobs, executor=workers and workers.executor(),
                            out=args.out, warm_start=args.warm_start, progress=not args.no_progress, **grid)
     objective = df.attrs["objective"]
@@ -126,7 +127,7 @@ def _refined_best(df, objective, args, ac, ns, np_, grid, mesh):
         return None
     try:
         return refine_choice(args.mission, ac, {"NS": int(best["NS"]), "NP": int(best["NP"])}, float(best["objective"]),
-                             box={"NS": (min(ns), max(ns)), "NP": (min(np_), max(np_))}, solver=args.backend,
+                             box={"NS": (min(ns), max(ns)), "NP": (min(np_), max(np_))}, solver=solver_settings(args),
                              jobs=args.jobs, transcription={**grid, **mesh})
     except KeyboardInterrupt:   # Ctrl-C in the refinement: the sweep's table is complete
         return {"json": {"status": "interrupted"}, "result": None}

@@ -25,6 +25,7 @@ All take the same scaled NLP (``PyomoNLP``) and return the same
 """
 from __future__ import annotations
 
+import contextlib
 import re
 import sys
 import time
@@ -303,25 +304,44 @@ def solve_casadi(nlp, p, x0, bounds, warm, options, tee) -> Outcome:
     )
 
 
+@contextlib.contextmanager
+def _throwaway_problem():
+    """A one-variable problem of the libipopt in CasADi's wheel, to set options on (None if that library
+    is unusable: emodel.solver.ipopt_c.unusable)."""
+    from emodel.solver import ipopt_c
+
+    if ipopt_c.unusable() is not None:
+        yield None
+        return
+    none = np.zeros(0, dtype=np.int32)
+    problem = ipopt_c.Problem(1, 0, (np.zeros(1), np.ones(1)), (np.zeros(0), np.zeros(0)), (none, none),
+                              (np.zeros(1, dtype=np.int32), np.zeros(1, dtype=np.int32)), None)
+    try:
+        yield problem
+    finally:
+        problem.close()
+
+
 def check_options(opts) -> bool:
     """Check ``opts`` with the libipopt in CasADi's wheel (the one nlpsol loads) on a throwaway problem:
     an OptionError names the first one it refuses.  Returns False (nothing checked) if that library
     is unusable (emodel.solver.ipopt_c.unusable).  nlpsol calls it only after a refusal, so a solve
     through it does not load the library the default backend checks on first use."""
-    from emodel.solver import ipopt_c
-
     for key, value in opts.items():
         ipopt_options.check_type(key, value)
-    if ipopt_c.unusable() is not None:
-        return False
-    none = np.zeros(0, dtype=np.int32)
-    problem = ipopt_c.Problem(1, 0, (np.zeros(1), np.ones(1)), (np.zeros(0), np.zeros(0)), (none, none),
-                              (np.zeros(1, dtype=np.int32), np.zeros(1, dtype=np.int32)), None)
-    try:
+    with _throwaway_problem() as problem:
+        if problem is None:
+            return False
         ipopt_options.set_all(problem.add_option, opts)
-    finally:
-        problem.close()
     return True
+
+
+def read_options(words) -> dict | None:
+    """``{key: 'word'}`` (a command line's option values) read by each option's type as IPOPT accepts
+    it (``tol=1`` is the number 1.0, ``max_iter=300`` the integer): {key: value}, an OptionError naming
+    the first refusal, or None if the library to ask is unusable."""
+    with _throwaway_problem() as problem:
+        return None if problem is None else ipopt_options.read_words(problem.add_option, words)
 
 
 def _nlpsol_refusal(opts, message, printed):

@@ -156,10 +156,19 @@ def _set_file_line(add, key, word, where):
     errors = []
     for value in _readings(word):
         try:
-            return _set_one(add, key, value, where)
+            _set_one(add, key, value, where)
+            return value
         except OptionError as exc:
             errors.append(exc)
-    raise next((e for e in errors if "but it is of type" not in str(e)), errors[-1])
+    # reason() rewords the type errors; when every reading is of the wrong type, the word as it most plainly parses
+    raise next((e for e in errors if ": wrong type (" not in str(e)), errors[0])
+
+
+def read_words(add, words) -> dict:
+    """Each option's value word (``{key: 'word'}``, as a command line gives it) read by the option's type,
+    as a line of an option file is (:func:`_set_file_line`): {key: the value IPOPT accepted}, or the first
+    refusal as an :class:`OptionError`."""
+    return {key: _set_file_line(add, key, word, None) for key, word in words.items()}
 
 
 def with_file_default(options) -> dict:

@@ -116,3 +116,24 @@ def test_a_mission_solve_passes_the_refusal_on(capfd):
                                          r"bound_push is a real number, 0 < bound_push <= \+inf"):
         ms.solve(options={"bound_push": 0.0}, mesh="fixed")
     assert backends.DEFAULT_BACKEND == "ipopt"
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_an_option_files_number_out_of_range_is_named_as_such_not_as_a_wrong_type(backend, tmp_path):
+    # a word is read as an integer first (IPOPT reads by the option's type): "-1" for the real option tol
+    # is refused as a wrong type, then as the number -1.0 for its range; the range is the reason to give
+    bad = tmp_path / "bad.opt"
+    bad.write_text("tol -1\n")
+    with pytest.raises(ipopt_options.OptionError) as caught:
+        solve(backend, {"option_file_name": str(bad)})
+    assert str(caught.value) == (f"IPOPT option file {bad}, line 1: IPOPT rejected option tol=-1.0: not a valid "
+                                 "setting: tol is a real number, 0 < tol <= +inf (default 1e-08)")
+
+
+def test_command_line_words_are_read_by_their_options_type():
+    # what `--ipopt NAME=VALUE` gives: IPOPT's own types (tol a number even when written "1")
+    read = backends.read_options({"tol": "1", "max_iter": "300", "mu_strategy": "adaptive", "mu_init": "1e-3"})
+    assert read == {"tol": 1.0, "max_iter": 300, "mu_strategy": "adaptive", "mu_init": 1e-3}
+    assert [type(read[k]) for k in ("tol", "max_iter", "mu_strategy")] == [float, int, str]
+    with pytest.raises(ipopt_options.OptionError, match="IPOPT rejected option max_iter=2.5: wrong type"):
+        backends.read_options({"max_iter": "2.5"})
