@@ -51,6 +51,7 @@ from emodel.mission.problem import Answer, Problem, Start
 from emodel.mission.result import _STATUS, Result
 
 DESIGN, COUPLED = "the shared design", "several missions"
+CAMPAIGN_BLOCK = "campaign_constraints"   # the block of a mission that holds the requirements on it alone
 
 
 class CampaignError(MissionError):
@@ -86,6 +87,7 @@ class Campaign(Problem):
         self.objective_info: Objective | None = None
         self.weighting: dict | None = None    # {name: weight} of a weighted objective
         self.primary: str | None = None       # the mission optimised by optimize()
+        self._calls: list = []                # (method, args, kwargs) of the requirements and objective, for remesh
         self.source = name
         if NS is not None or NP is not None:
             self.fix_topology(NS=NS, NP=NP)
@@ -166,6 +168,7 @@ class Campaign(Problem):
             raise CampaignError(f"constrain({name!r}): expected a relation such as `climb.last.tf <= 120.0`, "
                                 f"got {type(relation).__name__} {relation!s:.80}")
         _check_finite(relation, f"constrain({name!r})")
+        self._calls.append(("constrain", (name, relation), {"label": label}))
         home = self._home(relation)
         constraint = self._place(name, relation, home, self.model.requirements)
         self._requirements[name] = (relation, label or readable(relation, strip=f"{self.model.name}."), home)
@@ -187,11 +190,11 @@ class Campaign(Problem):
 
     def _place(self, name, relation, home, campaign_block):
         if home in self.missions:
-            block = self.missions[home].model.component("campaign_constraints")
+            block = self.missions[home].model.component(CAMPAIGN_BLOCK)
             if block is None:
-                self.missions[home].model.campaign_constraints = pyo.Block(
-                    doc="the campaign's requirements and bounds on this mission")
-                block = self.missions[home].model.campaign_constraints
+                self.missions[home].model.add_component(CAMPAIGN_BLOCK, pyo.Block(
+                    doc="the campaign's requirements and bounds on this mission"))
+                block = self.missions[home].model.component(CAMPAIGN_BLOCK)
         else:
             block = campaign_block
         block.add_component(name, pyo.Constraint(expr=relation))
@@ -226,6 +229,7 @@ class Campaign(Problem):
     def optimize(self, name):
         """Optimise one mission's own objective (its label, sense and units)."""
         ms = self._mission(name)
+        self._calls.append(("optimize", (name,), {}))
         info = ms.objective_info
         self.primary, self.weighting = name, None
         label = info.label if len(self.missions) == 1 else f"{info.label} ({name})"
@@ -238,6 +242,7 @@ class Campaign(Problem):
         ``emodel.studies.campaign_design.campaign_design``, each mission's own integer optimum)."""
         if not weights:
             raise CampaignError("weighted(): give a weight for at least one mission")
+        self._calls.append(("weighted", (dict(weights),), {"reference": dict(reference) if reference else None}))
         terms, values = [], []
         for name, w in weights.items():
             ms = self._mission(name)
@@ -264,6 +269,7 @@ class Campaign(Problem):
         value = finite(value, f"the reference of {name!r}")
         if value == 0:
             raise CampaignError(f"the reference of {name!r} must be a finite nonzero number, got {value!r}")
+        self._calls.append(("set_reference", (name, value), {}))
         self.model.reference[name] = value
 
     def minimize(self, expr, *, label=None):
@@ -278,6 +284,7 @@ class Campaign(Problem):
         from emodel.mission.describe import readable
 
         _check_finite(expr, "the objective")
+        self._calls.append(("maximize" if sense == "max" else "minimize", (expr,), {"label": label}))
         self.primary, self.weighting = None, None
         try:
             units = unit_text(expr)
@@ -315,6 +322,7 @@ class Campaign(Problem):
         """Hold mission ``name``'s objective at or better than ``value`` (<= for a minimised one, >= for
         a maximised one); ``None`` lifts the bound."""
         ms = self._mission(name)
+        self._calls.append(("bound", (name, value), {}))
         constraint = self._bounds.get(name)
         if value is None:
             if constraint is not None:
@@ -328,6 +336,27 @@ class Campaign(Problem):
             constraint = self._bounds[name] = self._place(f"objective_bound_{name}", relation, name, None)
         constraint.activate()
         return constraint
+
+    # -- another mesh ------------------------------------------------------------------------------------
+    def remesh(self, points) -> "Campaign":
+        """The same campaign with its missions on other meshes, started from its current values: ``points``
+        maps a mission's name to {phase: element boundaries} (``Mission.remesh``; a mission or phase not
+        named keeps its mesh).  Every requirement, bound, reference and objective stated through the
+        campaign API is stated again on the new missions; the shared design keeps its value and bounds."""
+        unknown = set(points) - set(self.missions)
+        if unknown:
+            raise CampaignError(f"remesh: no mission named {', '.join(sorted(unknown))}; missions: "
+                                f"{', '.join(self.missions)}")
+        twin = Campaign(self.aircraft, name=self.model.name, solver=self.solver)
+        twin.source, twin.recipes = self.source, dict(self.recipes)
+        for name, ms in self.missions.items():
+            twin.add(ms._remesh(points.get(name, {}), leave=(CAMPAIGN_BLOCK,)), name=name)
+        for method, args, kwargs in self._calls:
+            getattr(twin, method)(*(_moved(a, twin.model) for a in args),
+                                  **{k: _moved(v, twin.model) for k, v in kwargs.items()})
+        twin._calls = list(self._calls)   # (replaying added them again)
+        twin._take_design(self)
+        return twin
 
     # -- screening, initialisation, solving -----------------------------------------------------------
     @property
@@ -475,6 +504,16 @@ class Campaign(Problem):
         return rows
 
 
+def _moved(value, model):
+    """A replayed call's argument on ``model``: an expression or component transplanted (by name), any
+    other value as it is."""
+    from emodel.mission.mission import transplant
+
+    if hasattr(value, "is_expression_type") or hasattr(value, "is_component_type"):
+        return transplant(value, model)
+    return value
+
+
 def _stem(text) -> str:
     return Path(str(text)).stem
 
@@ -503,6 +542,7 @@ class CampaignResult(Answer):
         self.iterations, self.ipopt_runs, self.solve_seconds = iterations, ipopt_runs, seconds
         self.diagnosis, self.screened = list(diagnosis), screened
         self.missions: dict[str, Result] = missions or {}
+        self.mesh_history = None   # a refinement's passes (emodel.mission.refinement.refine_campaign)
         self._values = campaign.values()
         self.summary = self._summary()
 

@@ -398,12 +398,17 @@ class Mission(Problem):
         boundary condition, constraint and objective stated through the mission API is on the new
         mesh too (a component added to the model by hand after discretisation cannot be, and is
         refused here by name)."""
+        return self._remesh(points)
+
+    def _remesh(self, points, leave=()):
+        """:meth:`remesh`, the blocks named in ``leave`` left out (a campaign's block of requirements on
+        this mission, which Campaign.remesh states again on the twin)."""
         self.discretize()
         unknown = set(points) - {ph.name for ph in self.phases}
         if unknown:
             raise MissionError(f"remesh: no phase named {', '.join(sorted(unknown))}; phases: "
                                f"{', '.join(ph.name for ph in self.phases)}")
-        added = sorted(_component_names(self.model) - self._known_names)
+        added = sorted(n for n in _component_names(self.model) - self._known_names if n.split(".")[0] not in leave)
         if added:
             raise MissionError(
                 f"refine: the model has components added after it was discretised ({', '.join(added[:5])}); "
@@ -417,13 +422,7 @@ class Mission(Problem):
         twin.discretized = False
         twin._replay = []
         twin.phases = [ph.copy_to(twin, points=points.get(ph.name, ph.mesh_points())) for ph in self.phases]
-        for var in (twin.model.NS, twin.model.NP):
-            source = self.model.component(var.local_name)
-            var.setlb(source.lb)
-            var.setub(source.ub)
-            var.set_value(source.value, skip_validation=True)
-            if source.fixed:
-                var.fix()
+        twin._take_design(self)
         twin.discretize()
         for call, arguments in self._replay:
             if call == "constrain":

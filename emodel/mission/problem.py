@@ -171,6 +171,16 @@ class Problem:
             var.setlb(lo)
             var.setub(hi)
 
+    def _take_design(self, other):
+        """NS and NP as ``other`` (the same problem on another mesh) holds them: value, bounds, fixed."""
+        for name in ("NS", "NP"):
+            mine, theirs = self.model.component(name), other.model.component(name)
+            mine.setlb(theirs.lb)
+            mine.setub(theirs.ub)
+            mine.set_value(theirs.value, skip_validation=True)
+            if theirs.fixed:
+                mine.fix()
+
     @property
     def topology_fixed(self) -> bool:
         """True when both NS and NP are held at one value (fixed, or equal bounds)."""

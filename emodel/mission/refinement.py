@@ -49,7 +49,7 @@ from emodel import pyo
 from emodel.dae import mesh, schemes
 from emodel.mission import budget
 
-__all__ = ["MeshSettings", "Refinement", "refine", "MAX_PIECES"]
+__all__ = ["MeshSettings", "Refinement", "refine", "refine_campaign", "MAX_PIECES"]
 
 MAX_PIECES = 8            # parts an element is split into in one pass at most
 # An element is split as if the tolerance were this share of it: at a corner of the solution the
@@ -228,6 +228,35 @@ def _record(k, result, est, seconds, change):
             "iterations": result.iterations, "seconds": seconds, "status": result.status}
 
 
+def _total(mission, points) -> int:
+    """The intervals of ``mission`` with the phases ``points`` names on those boundaries."""
+    return sum(len(points.get(ph.name, ph.mesh_points())) - 1 for ph in mission.phases)
+
+
+def _next_points(history, plan_at, total_of):
+    """The next pass's boundaries (``plan_at(settle)``, see :func:`plan`), or None when refinement ends:
+    every element resolved and the objective seen to settle (or the error negligible), which is
+    converged, or the next pass over the interval budget (``total_of(points)``), which is not; the
+    reason goes into ``history``."""
+    settings, last = history.settings, history.passes[-1]
+    points = plan_at(False)
+    if not points:   # every element resolved: done once the objective is seen to settle
+        if last["change"] is not None and last["change"] <= settings.objective_tol:
+            history.converged = True
+            history.reason = "the error estimate is under the tolerance in every element and the objective settled"
+            return None
+        if (last["max_error"] or 0.0) <= NEGLIGIBLE:
+            history.converged, history.reason = True, "the error estimate is negligible in every element"
+            return None
+        points = plan_at(True)
+    total = total_of(points)
+    if total > settings.max_intervals:
+        history.reason = (f"the next pass would need {total} intervals, more than the budget of "
+                          f"{settings.max_intervals} (max_intervals): {budget.cost(total)}")
+        return None
+    return points
+
+
 def refine(result, settings: MeshSettings, *, progress=None):
     """Refine ``result``'s mesh until its error estimate is under ``settings.tol`` everywhere and its
     objective settled (module docstring).  Returns the result on the final mesh, whose mission is a
@@ -235,53 +264,138 @@ def refine(result, settings: MeshSettings, *, progress=None):
     itself if it needed no refinement.  ``progress(pass, record)`` is called after each pass.  Every
     pass solves with the mission's solver settings (``result.mission.solver``), started near the
     previous answer (:data:`NEAR_START`)."""
+    return _refine(result, settings, _MissionPasses, progress)
+
+
+def refine_campaign(result, settings: MeshSettings, *, progress=None):
+    """:func:`refine` for a campaign's answer at a fixed design as one NLP (a CampaignResult of
+    ``Campaign.solve(decompose=False)``: a requirement couples its missions, so they cannot be refined
+    one by one): every mission's elements are split where its own error estimate asks, the campaign is
+    remeshed (``Campaign.remesh``: its requirements and objective stated again) and solved again as one
+    NLP, until every mission's estimate is under the tolerance and the campaign's objective settled.
+    Returns the final CampaignResult, its history in ``mesh_history`` (intervals per mission and phase)."""
+    return _refine(result, settings, _CampaignPasses, progress)
+
+
+class _MissionPasses:
+    """What :func:`_refine` does with a mission's Result."""
+
+    @staticmethod
+    def estimate(r):
+        return estimate(r)
+
+    @staticmethod
+    def plan(r, est, settings, settle):
+        return plan(r.mission, est, settings, settle=settle)
+
+    @staticmethod
+    def total(r, points):
+        return _total(r.mission, points)
+
+    @staticmethod
+    def remesh(r, points):
+        with r._restored():   # the start of the pass is this answer (its model may have been solved since)
+            return r.mission.remesh(points)
+
+    @staticmethod
+    def solve(twin, near):
+        return twin.solve(mesh="fixed", near_start=near, initialize=False, restarts=(), screen=False)
+
+    @staticmethod
+    def intervals(problem):
+        return _intervals(problem)
+
+    @staticmethod
+    def record(k, r, est, seconds, change):
+        return _record(k, r, est, seconds, change)
+
+    @staticmethod
+    def finish(r, history):
+        r.set_mesh_check(history)
+
+
+class _CampaignPasses:
+    """What :func:`_refine` does with a campaign's CampaignResult: each mission's estimate and plan, by name."""
+
+    @staticmethod
+    def estimate(r):
+        return {name: estimate(mr) for name, mr in r.missions.items()}
+
+    @staticmethod
+    def plan(r, est, settings, settle):
+        out = {name: plan(mr.mission, est[name], settings, settle=settle) for name, mr in r.missions.items()}
+        return {name: points for name, points in out.items() if points}
+
+    @staticmethod
+    def total(r, points):
+        return sum(_total(mr.mission, points.get(name, {})) for name, mr in r.missions.items())
+
+    @staticmethod
+    def remesh(r, points):
+        r.restore()
+        return r.campaign.remesh(points)
+
+    @staticmethod
+    def solve(twin, near):
+        return twin.solve(decompose=False, near_start=near, initialize=False, restarts=(), screen=False)
+
+    @staticmethod
+    def intervals(campaign):
+        return {name: _intervals(ms) for name, ms in campaign.missions.items()}
+
+    @staticmethod
+    def record(k, r, est, seconds, change):
+        per = {name: _record(k, mr, est[name], seconds, change) for name, mr in r.missions.items()}
+        worst = max(per, key=lambda n: per[n]["max_error"] if per[n]["max_error"] is not None else -1.0)
+        return {"pass": k, "intervals": {n: p["intervals"] for n, p in per.items()},
+                "nodes": sum(p["nodes"] for p in per.values()), "objective": r.summary["objective"],
+                "change": change, "max_error": per[worst]["max_error"],
+                "where": {"mission": worst, **per[worst]["where"]},
+                "unresolved_modes": sum(p["unresolved_modes"] for p in per.values()),
+                "iterations": r.iterations, "seconds": seconds, "status": r.status}
+
+    @staticmethod
+    def finish(r, history):
+        r.mesh_history = history
+
+
+def _refine(result, settings, passes, progress):
+    """The refinement loop of :func:`refine` and :func:`refine_campaign` (``passes``: how each step is
+    done for that kind of answer)."""
     history = Refinement(settings)
-    est = estimate(result)
-    history.passes.append(_record(0, result, est, result.solve_seconds, None))
+    est = passes.estimate(result)
+    history.passes.append(passes.record(0, result, est, result.solve_seconds, None))
     current = result
     for k in range(1, settings.max_passes + 1):
         last = history.passes[-1]
-        points = plan(current.mission, est, settings)
-        if not points:   # every element resolved: done once the objective is seen to settle
-            if last["change"] is not None and last["change"] <= settings.objective_tol:
-                history.converged = True
-                history.reason = ("the error estimate is under the tolerance in every element and the objective "
-                                  "settled")
-                break
-            if (last["max_error"] or 0.0) <= NEGLIGIBLE:
-                history.converged, history.reason = True, "the error estimate is negligible in every element"
-                break
-            points = plan(current.mission, est, settings, settle=True)
-        total = sum(len(points.get(ph.name, ph.mesh_points())) - 1 for ph in current.mission.phases)
-        if total > settings.max_intervals:
-            history.reason = (f"the next pass would need {total} intervals, more than the budget of "
-                              f"{settings.max_intervals} (max_intervals): {budget.cost(total)}")
+        points = _next_points(history, lambda settle: passes.plan(current, est, settings, settle),
+                              lambda points: passes.total(current, points))
+        if points is None:
             break
         t0 = time.perf_counter()
-        with current._restored():   # the start of the pass is this answer (its model may have been solved since)
-            twin = current.mission.remesh(points)
-        r = twin.solve(mesh="fixed", near_start=True, initialize=False, restarts=(), screen=False)
+        twin = passes.remesh(current, points)
+        r = passes.solve(twin, True)
         if not r.ok:   # from the near start the barrier method may stall: IPOPT's own start
-            twin = current.mission.remesh(points)
-            r = twin.solve(mesh="fixed", initialize=False, restarts=(), screen=False)
+            twin = passes.remesh(current, points)
+            r = passes.solve(twin, False)
         seconds = time.perf_counter() - t0
         if not r.ok:
-            history.passes.append({"pass": k, "intervals": _intervals(twin), "objective": None, "change": None,
+            history.passes.append({"pass": k, "intervals": passes.intervals(twin), "objective": None, "change": None,
                                    "max_error": None, "status": r.status, "iterations": r.iterations,
                                    "seconds": seconds})
             history.reason = f"the solve of pass {k} ended '{r.status}'; the last converged pass is kept"
             break
         value, previous = r.summary["objective"], last["objective"]
         change = abs(value - previous) / max(abs(previous), 1e-12)
-        est = estimate(r)
-        history.passes.append(_record(k, r, est, seconds, change))
+        est = passes.estimate(r)
+        history.passes.append(passes.record(k, r, est, seconds, change))
         current = r
         if progress is not None:
             progress(k, history.passes[-1])
     else:
         history.reason = (f"{settings.max_passes} passes (max_passes) did not bring the error under the tolerance "
                           "and settle the objective")
-    current.set_mesh_check(history.as_dict())
+    passes.finish(current, history.as_dict())
     return current
 
 

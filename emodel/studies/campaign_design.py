@@ -185,8 +185,7 @@ def refine_missions(campaign, NS, NP, settings) -> dict:
     from emodel.mission.mission import transplant
 
     if not campaign.decomposes:
-        return {"refined": False, "reason": "a requirement couples its missions, so the design's answer is one NLP "
-                                            "of every mission, which is solved on the starting meshes only"}
+        return refine_joint(campaign, NS, NP, settings)
     out = {}
     for name, ms in campaign.missions.items():
         requirements = campaign.requirements_on(name)
@@ -208,6 +207,41 @@ def refine_missions(campaign, NS, NP, settings) -> dict:
                                 "cannot be built again alone with them; add it by name or file")
         out[name] = refined_entry(r)
     return {"refined": True, "missions": out}
+
+
+def refine_joint(campaign, NS, NP, settings) -> dict:
+    """:func:`refine_missions` for a campaign whose requirements couple its missions: its answer at (NS,
+    NP) is one NLP of every mission, solved there (from the campaign's values) and refined as one
+    (emodel.mission.refinement.refine_campaign).  Returns {'refined': True, 'joint': True, 'objective',
+    'converged', 'reason', 'passes', 'missions': {name: {'objective' (its own objective at the joint
+    answer), 'status', 'intervals', 'converged', 'warnings'}}, 'solves': the joint solve and each pass's},
+    or {'refined': False, 'reason'} when the joint solve at the design does not end optimal."""
+    from emodel.mission import refinement
+
+    campaign.fix_topology(NS=NS, NP=NP)
+    joint = campaign.solve(decompose=False, initialize=False, restarts=(), screen=False)
+    if not joint.ok:   # from the campaign's own start, as its search scored the design
+        joint = campaign.solve(decompose=False, screen=False)
+    if not joint.ok:
+        return {"refined": False, "reason": f"the joint solve of its coupled missions at the design ended "
+                                            f"'{joint.status}'"}
+    final = refinement.refine_campaign(joint, settings)
+    history = final.mesh_history
+    reason, last = history["reason"], history["passes"][-1]
+    if not history["converged"] and last.get("where") and (last.get("change") or 1.0) <= settings.objective_tol:
+        # what is left: often a mission the objective does not read, whose trajectory the joint NLP leaves
+        # free (any that meets its constraints), so each pass moves it
+        where = last["where"]
+        reason += (f"; the objective settled (last change {last['change']:.1e}); the largest error left is "
+                   f"{last['max_error']:.2g} of {where['state']}'s range in mission {where['mission']} "
+                   f"({campaign.role(where['mission'])})")
+    return {"refined": True, "joint": True, "objective": final.summary["objective"],
+            "converged": history["converged"], "reason": reason, "passes": len(history["passes"]) - 1,
+            "solves": len(history["passes"]),
+            "missions": {name: {"objective": r.summary["objective"] if r.ok else None, "status": r.status,
+                                "intervals": sum(ph.nfe for ph in r.mission.phases),
+                                "converged": history["converged"], "warnings": r.warnings()}
+                         for name, r in final.missions.items()}}
 
 
 def mesh_at_design(campaign, NS, NP, settings) -> dict:
@@ -342,7 +376,7 @@ def campaign_design(campaign, *, solver=None, limits=None, progress=False, enume
             interrupted, out["interrupted"], out["interrupted_in"] = True, True, "the refinement at the design found"
             out["mesh"]["reason"] = "interrupted"
         if out["mesh"]["refined"]:
-            effort["refined_solves"] = len(out["mesh"]["missions"])
+            effort["refined_solves"] = 1 if out["mesh"].get("joint") else len(out["mesh"]["missions"])   # joint: one NLP
     # each mission's own checks (resimulation, chattering, Hamiltonian), as design reports them
     warnings = result.warnings() if result is not None else []
     if result is not None and out["integer"] is not None:

@@ -404,7 +404,7 @@ def _refine_chosen_campaign(out, chosen, mesh, mesh_tol):
             f"warning (mission {n}, refined mesh) {w}" for n, m in entry.get("missions", {}).items()
             for w in m["warnings"]]))
     if entry["refined"]:
-        out["json"]["effort"]["refined_solves"] = len(entry["missions"])
+        out["json"]["effort"]["refined_solves"] = 1 if entry.get("joint") else len(entry["missions"])   # joint: one NLP
 
 
 def _design_json(entry, NS, NP, objective, info):

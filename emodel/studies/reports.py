@@ -87,6 +87,15 @@ def _front_mesh_text(j) -> str:
 def campaign_mesh_line(m, design, *, searched="the design searched") -> str | None:
     """The report's line on a campaign's answer at its integer ``design`` ({'NS', 'NP'}) refined mission by
     mission (``m``: campaign_design.mesh_at_design's entry), or on why it was not; None with nothing to say."""
+    if m.get("refined") and m.get("joint"):
+        return (f"mesh: {searched} on the missions' starting meshes; at {design['NS']} x {design['NP']} the campaign "
+                f"(its requirements couple its missions: one NLP) solved again with every mission's mesh refined, "
+                f"{m['passes']} pass(es), {'converged' if m['converged'] else 'NOT converged: ' + m['reason']}: "
+                f"objective {m['objective']:.6g}; " + ", ".join(
+                    f"{n} " + (f"{r['objective']:.6g}" if r["objective"] is not None else r["status"])
+                    + f" ({r['intervals']} intervals, "
+                    + (f"{len(r['warnings'])} warning(s) below)" if r["warnings"] else "its checks pass)")
+                    for n, r in m["missions"].items()))
     if m.get("refined"):
         return (f"mesh: {searched} on the missions' starting meshes; at {design['NS']} x {design['NP']} each mission "
                 "solved again alone, with the requirements on it, its mesh refined: " + ", ".join(

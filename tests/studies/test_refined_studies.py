@@ -100,17 +100,53 @@ def test_a_campaigns_missions_are_refined_at_its_design_with_the_requirements_on
     assert out["missions"]["climb"]["objective"] == pytest.approx(alone.summary["objective"], rel=1e-9)
 
 
-def test_a_campaign_whose_requirement_couples_its_missions_says_it_is_not_refined():
+def test_a_campaign_whose_requirement_couples_its_missions_is_refined_as_one_nlp():
+    """A requirement on two missions' quantities makes the design's answer one NLP; it is refined as one
+    (Campaign.remesh: every mission's elements split where its estimate asks, the requirements and the
+    objective stated again).  Source: the requirement does not bind here (the climb, which the objective
+    does not read, can end when it likes before the cruise's 654 s), so the joint answer is max_range's
+    own, refined alone by Mission.solve; three passes bring it within the refinement's objective
+    tolerance of that."""
+    from emodel.mission.refinement import MeshSettings
+    from emodel.studies.campaign_design import refine_missions
+
     campaign = emodel.Campaign(AC, name="coupled")
     cruise = campaign.add("max_range", nfe=10)
     climb = campaign.add("climb", nfe=10)
     campaign.constrain("both", climb.last.tf <= cruise.last.tf)   # two missions' quantities: one NLP
     campaign.optimize("max_range")
-    from emodel.mission.refinement import MeshSettings
-    from emodel.studies.campaign_design import refine_missions
+    settings = MeshSettings.of("auto", max_passes=3)
+    out = refine_missions(campaign, 12, 16, settings)
+    assert out["refined"] and out["joint"] and out["passes"] == 3 and out["solves"] == 4
+    assert out["missions"]["max_range"]["intervals"] > 100 and out["missions"]["climb"]["intervals"] > 100
+    alone = build_mission("max_range", AC, NS=12, NP=16, nfe=10).solve(mesh="auto")
+    assert out["objective"] == pytest.approx(alone.summary["objective"], rel=settings.objective_tol)
+    assert out["missions"]["max_range"]["objective"] == out["objective"]   # the campaign optimises max_range
+    # the requirement was stated again on every refined mesh: it holds at the refined answer
+    assert out["missions"]["climb"]["status"] == "optimal"
 
-    out = refine_missions(campaign, 12, 16, MeshSettings.of("auto"))
-    assert out["refined"] is False and "couples its missions" in out["reason"]
+
+def test_a_remeshed_campaign_states_its_requirements_bounds_and_objective_again():
+    import numpy as np
+    from emodel.dae import mesh
+
+    campaign = emodel.Campaign(AC, name="coupled", NS=12, NP=16)
+    cruise = campaign.add("max_range", nfe=4)
+    climb = campaign.add("climb", nfe=4)
+    campaign.constrain("both", climb.last.tf <= cruise.last.tf, label="the climb ends first")
+    campaign.constrain("short", cruise.last.tf <= 900.0)
+    campaign.weighted({"max_range": 1.0, "climb": 2.0}, reference={"max_range": 14000.0, "climb": 0.2})
+    campaign.bound("climb", 0.3)
+    twin = campaign.remesh({"max_range": {"cruise": mesh.split(cruise.last.mesh_points(), np.full(4, 2))}})
+    assert [ph.nfe for ms in twin.missions.values() for ph in ms.phases] == [8, 4]
+    assert twin._requirements.keys() == campaign._requirements.keys()
+    assert {n: (label, home) for n, (_, label, home) in twin._requirements.items()} == \
+        {n: (label, home) for n, (_, label, home) in campaign._requirements.items()}
+    assert twin.objective_info == campaign.objective_info and twin.weighting == campaign.weighting
+    assert {n: twin.model.reference[n].value for n in ("max_range", "climb")} == {"max_range": 14000.0, "climb": 0.2}
+    assert twin.model.epsilon["climb"].value == 0.3 and twin._bounds["climb"].active
+    assert twin.topology_fixed and (twin.NS.value, twin.NP.value) == (12.0, 16.0)
+    assert not campaign.decomposes and not twin.decomposes
 
 
 def test_campaign_cells_refines_each_mission_at_the_chosen_design():
