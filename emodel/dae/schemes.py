@@ -28,6 +28,7 @@ mean something (and the NLP has no free, objective-neutral directions).
 """
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,8 +131,11 @@ def elements(tau) -> list[tuple[float, float, list[float]]]:
     points = list(tau)
     legendre = "LEGENDRE" in str(info.get("scheme", ""))
     out = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        inside = [t for t in points if a < t < b or (t == b and not legendre)]
+    for a, b in zip(bounds[:-1], bounds[1:]):   # (the points are sorted: a ContinuousSet is)
+        first, last = bisect.bisect_right(points, a), bisect.bisect_left(points, b)   # a < t < b: [first, last)
+        if not legendre and last < len(points) and points[last] == b:
+            last += 1
+        inside = points[first:last]
         out.append((a, b, inside))
     return out
 

@@ -122,9 +122,11 @@ class Problem:
         vars_ = self._var_list()
         if len(values) != len(vars_):
             raise ValueError(f"warm start has {len(values)} values, the problem has {len(vars_)} variables")
-        for v, value in zip(vars_, values):
-            if not v.fixed and np.isfinite(value):
-                v.set_value(float(value), skip_validation=True)
+        values = np.asarray(values, dtype=float)
+        # (as Python floats and flags in bulk: one numpy scalar per variable took most of the call)
+        for v, value, finite in zip(vars_, values.tolist(), np.isfinite(values).tolist()):
+            if finite and not v.fixed:
+                v.set_value(value, skip_validation=True)
 
     # -- several starts ---------------------------------------------------------------------------------
     def best_of_starts(self, run_once, restarts, *, ahead=None) -> Starts:
