@@ -180,3 +180,24 @@ def test_the_unresolved_mesh_warning_names_the_remedy_that_applies():
     assert len(fixed) == 1 and "solve(mesh='auto')" in fixed[0] and "--mesh auto" in fixed[0]
     assert any("adaptive refinement stopped before it resolved it (10 passes (max_passes)" in w for w in stopped)
     assert any(w.startswith("not mesh-converged: 10 passes") for w in stopped)
+
+def test_the_elements_integrated_in_one_call_end_where_each_alone_does():
+    """The re-simulation integrates every element in one call of the mapped integrator; the expected end
+    states are the same integrator called on each element alone (an independent computation, equal to
+    the last bit), and an element IDAS cannot start (a NaN parameter) is None while the others keep
+    their values.  The DAE: x' = -k x, 0 = z - x^2 (x(1) = x0 exp(-k))."""
+    import casadi as ca
+
+    from emodel.mission.checks import _integrate_elements
+
+    x, z, k = ca.SX.sym("x"), ca.SX.sym("z"), ca.SX.sym("k")
+    integrator = ca.integrator("element", "idas", {"x": x, "z": z, "p": k, "ode": -k * x, "alg": z - x ** 2},
+                               0.0, 1.0, {"abstol": 1e-10, "reltol": 1e-10, "calc_ic": True})
+    X0, Z0, P = np.array([[1.0, 2.0, 0.5]]), np.array([[1.0, 4.0, 0.25]]), np.array([[0.3, 1.0, 2.0]])
+    alone = [np.asarray(integrator(x0=X0[:, e], z0=Z0[:, e], p=P[:, e])["xf"]).ravel() for e in range(3)]
+    ends = _integrate_elements(integrator, X0, Z0, P)
+    assert all(np.array_equal(a, b) for a, b in zip(ends, alone))
+    np.testing.assert_allclose(np.concatenate(ends), X0[0] * np.exp(-P[0]), rtol=1e-8)   # the closed form
+    P[0, 1] = np.nan
+    ends = _integrate_elements(integrator, X0, Z0, P)
+    assert ends[1] is None and np.array_equal(ends[0], alone[0]) and np.array_equal(ends[2], alone[2])
