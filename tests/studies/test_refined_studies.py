@@ -105,8 +105,8 @@ def test_a_campaign_whose_requirement_couples_its_missions_is_refined_as_one_nlp
     (Campaign.remesh: every mission's elements split where its estimate asks, the requirements and the
     objective stated again).  Source: the requirement does not bind here (the climb, which the objective
     does not read, can end when it likes before the cruise's 654 s), so the joint answer is max_range's
-    own, refined alone by Mission.solve; three passes bring it within the refinement's objective
-    tolerance of that."""
+    own, refined alone by Mission.solve; two passes bring it within the refinement's objective
+    tolerance of that (1e-5 measured)."""
     from emodel.mission.refinement import MeshSettings
     from emodel.studies.campaign_design import refine_missions
 
@@ -115,9 +115,10 @@ def test_a_campaign_whose_requirement_couples_its_missions_is_refined_as_one_nlp
     climb = campaign.add("climb", nfe=10)
     campaign.constrain("both", climb.last.tf <= cruise.last.tf)   # two missions' quantities: one NLP
     campaign.optimize("max_range")
-    settings = MeshSettings.of("auto", max_passes=3)
+    settings = MeshSettings.of("auto", max_passes=2)
     out = refine_missions(campaign, 12, 16, settings)
-    assert out["refined"] and out["joint"] and out["passes"] == 3 and out["solves"] == 4
+    assert out["refined"] and out["joint"] and out["passes"] == 2 and out["solves"] == 3
+    assert not out["converged"] and "2 passes (max_passes)" in out["reason"]   # what it says when cut short
     assert out["missions"]["max_range"]["intervals"] > 100 and out["missions"]["climb"]["intervals"] > 100
     alone = build_mission("max_range", AC, NS=12, NP=16, nfe=10).solve(mesh="auto")
     assert out["objective"] == pytest.approx(alone.summary["objective"], rel=settings.objective_tol)
@@ -155,19 +156,19 @@ def test_campaign_cells_refines_each_mission_at_the_chosen_design():
     refined by Mission.solve(mesh="auto") there (no campaign or study code): the same objective."""
     from emodel.studies.cells import design_campaign_cells
 
-    def build(ac):
+    def build(ac):   # two short missions (hot_climb is the climb at another start; no temperature here)
         campaign = emodel.Campaign(ac, name="two")
-        campaign.add("max_range", nfe=10)
         campaign.add("climb", nfe=10)
-        campaign.optimize("max_range")
+        campaign.add("hot_climb", nfe=10)
+        campaign.optimize("climb")
         return campaign
 
-    ac = boxed(AC, (11, 12), (15, 16))
+    ac = boxed(AC, (12, 12), (15, 16))   # two designs: the search is short, the refinement what is tested
     out = design_campaign_cells(build, ac, ["NCR18650B"], mesh="auto")
     chosen, mesh = out["json"]["chosen"], out["json"]["mesh"]
     assert mesh["refined"] and mesh["cell"] == chosen["cell"] == "NCR18650B"
     assert out["json"]["effort"]["refined_solves"] == 2
-    for name in ("max_range", "climb"):
+    for name in ("climb", "hot_climb"):
         alone = build_mission(name, ac, NS=chosen["NS"], NP=chosen["NP"], nfe=10).solve(mesh="auto")
         assert mesh["missions"][name]["objective"] == pytest.approx(alone.summary["objective"], rel=1e-9)
         assert mesh["missions"][name]["converged"]
