@@ -232,9 +232,12 @@ def refine_joint(campaign, NS, NP, settings) -> dict:
         # what is left: often a mission the objective does not read, whose trajectory the joint NLP leaves
         # free (any that meets its constraints), so each pass moves it
         where = last["where"]
-        reason += (f"; the objective settled (last change {last['change']:.1e}); the largest error left is "
-                   f"{last['max_error']:.2g} of {where['state']}'s range in mission {where['mission']} "
-                   f"({campaign.role(where['mission'])})")
+        free = campaign.primary is not None and where["mission"] != campaign.primary and not campaign.weighting
+        reason = (f"the objective settled (last change {last['change']:.1e}), but in {len(history['passes']) - 1} "
+                  f"passes the error estimate did not come under the tolerance: {100 * last['max_error']:.2g} % of "
+                  f"{where['state']}'s range is left in mission {where['mission']}"
+                  + (", whose trajectory the objective does not read (the joint NLP leaves it free, so each pass "
+                     "moves it)" if free else ""))
     return {"refined": True, "joint": True, "objective": final.summary["objective"],
             "converged": history["converged"], "reason": reason, "passes": len(history["passes"]) - 1,
             "solves": len(history["passes"]),
