@@ -137,6 +137,13 @@ class Campaign(Problem):
         name = _identifier(name or _stem(ms.source or ms.model.name), "campaign mission name")
         if name in self.missions or self.model.component(name) is not None:
             raise CampaignError(f"the campaign already has a component named {name!r}; give add(..., name=...)")
+        self._attach(ms, name)
+        if not isinstance(mission, Mission):
+            self.recipes[name] = (mission, {"dynamic": dynamic, **options})
+        return ms
+
+    def _attach(self, ms, name):
+        """Mission ``ms`` as block ``name``: its objective off, its NS, NP tied to the shared design."""
         ms.use_solver(self.solver)   # one campaign, one way of solving (use_solver)
         ms.discretize()
         objective = ms.objective
@@ -148,9 +155,6 @@ class Campaign(Problem):
             self.model.ties.add(own == shared)
         self.missions[name] = ms
         self._objectives[name] = objective
-        if not isinstance(mission, Mission):
-            self.recipes[name] = (mission, {"dynamic": dynamic, **options})
-        return ms
 
     def constrain(self, name, relation, *, label=None):
         """A requirement: a Pyomo relation on the missions' quantities (e.g. ``climb.last.tf <= 120``,
@@ -350,7 +354,8 @@ class Campaign(Problem):
         twin = Campaign(self.aircraft, name=self.model.name, solver=self.solver)
         twin.source, twin.recipes = self.source, dict(self.recipes)
         for name, ms in self.missions.items():
-            twin.add(ms._remesh(points.get(name, {}), leave=(CAMPAIGN_BLOCK,)), name=name)
+            # attached as it was added (its aircraft may be the campaign's with a mission's own changes)
+            twin._attach(ms._remesh(points.get(name, {}), leave=(CAMPAIGN_BLOCK,)), name)
         for method, args, kwargs in self._calls:
             getattr(twin, method)(*(_moved(a, twin.model) for a in args),
                                   **{k: _moved(v, twin.model) for k, v in kwargs.items()})
@@ -395,8 +400,11 @@ class Campaign(Problem):
               restarts=None, decompose=None, mesh=None, near_start=False) -> "CampaignResult":
         """Solve the campaign and return a :class:`CampaignResult`.
 
-        ``mesh``: a campaign is solved on its missions' starting meshes ('fixed', the only mode it
-        has; adaptive refinement is Mission.solve's, per mission).
+        ``mesh``: 'fixed' (the default for a campaign: its missions' starting meshes, as the studies
+        search on them) or 'auto' / MeshSettings: refined until every mission's own checks pass (a
+        held design that decomposes: each mission's ``Mission.solve(mesh=...)``; otherwise the joint
+        answer, ``emodel.mission.refinement.refine_campaign``, on a remeshed campaign, whose history
+        is ``result.mesh_history``).
 
         With NS, NP free this is one NLP: every block, the ties, the shared design.  With the design
         held and ``decompose`` (default: :attr:`decomposes`), the blocks share nothing, so each mission
@@ -411,9 +419,12 @@ class Campaign(Problem):
         (:attr:`solver`), which its missions solved one by one use too.  ``near_start``: as for
         :meth:`Mission.solve`.
         """
-        if mesh not in (None, "fixed"):
-            raise CampaignError(f"a campaign is solved on its missions' starting meshes (mesh='fixed'), got "
-                                f"mesh={mesh!r}; adaptive refinement is a mission's own (Mission.solve)")
+        from emodel.mission import refinement
+
+        try:
+            mesh = refinement.MeshSettings.of("fixed" if mesh is None else mesh)
+        except ValueError as exc:
+            raise CampaignError(str(exc)) from None
         self._need_objective()
         if not self.missions:
             raise CampaignError("the campaign has no mission: campaign.add(...) first")
@@ -432,12 +443,10 @@ class Campaign(Problem):
         settings = self.solver.over(backend=backend, options=options)
         if decompose and self.topology_fixed:
             return self._solve_missions(t0, backend=settings.backend, options=dict(settings.options), tee=tee,
-                                        initialize=initialize, restarts=restarts, near_start=near_start)
+                                        initialize=initialize, restarts=restarts, near_start=near_start, mesh=mesh)
         if initialize:
             self.initialize()
-        from emodel.mission.refinement import NEAR_START
-
-        opts = settings.ipopt_options(IPOPT_OPTIONS, NEAR_START if near_start else None)
+        opts = settings.ipopt_options(IPOPT_OPTIONS, refinement.NEAR_START if near_start else None)
         solver = pyo.SolverFactory("emodel_ipopt")
 
         def run_once():
@@ -447,7 +456,11 @@ class Campaign(Problem):
         starts = self.best_of_starts(run_once, self.default_restarts if restarts is None else restarts)
         res, iterations, runs = starts.best.res, starts.iterations, starts.runs
         self.load_values(starts.best.values)
-        return CampaignResult.from_solve(self, res, iterations, time.perf_counter() - t0, runs)
+        result = CampaignResult.from_solve(self, res, iterations, time.perf_counter() - t0, runs)
+        if mesh.adaptive and result.ok:
+            with self._solving_with(backend, options):   # the remeshed campaigns solve as this one
+                result = refinement.refine_campaign(result, mesh)
+        return result
 
     def _solve_missions(self, t0, **solve_options):
         """The fixed-design solve, one mission at a time (see :meth:`solve`)."""
@@ -463,7 +476,7 @@ class Campaign(Problem):
             ms.fix_topology(NS=NS, NP=NP)
             try:
                 with _own_objective(self, name):
-                    results[name] = ms.solve(screen=False, mesh="fixed", **solve_options)
+                    results[name] = ms.solve(screen=False, **solve_options)
             finally:
                 ms.free_topology()   # back in the box, tied to the shared design in the joint NLP
             if not results[name].ok:

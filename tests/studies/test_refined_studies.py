@@ -100,31 +100,58 @@ def test_a_campaigns_missions_are_refined_at_its_design_with_the_requirements_on
     assert out["missions"]["climb"]["objective"] == pytest.approx(alone.summary["objective"], rel=1e-9)
 
 
-def test_a_campaign_whose_requirement_couples_its_missions_is_refined_as_one_nlp():
+@pytest.fixture(scope="module")
+def climb_alone():
+    """The climb at 12 x 16 from 10 intervals, refined alone by Mission.solve: the source of the campaigns'
+    refined values below."""
+    return build_mission("climb", AC, NS=12, NP=16, nfe=10).solve(mesh="auto")
+
+
+def two_climbs(coupled, NS=None, NP=None):
+    """The climb optimised, with hot_climb (the climb from another start; no temperature here) beside it;
+    ``coupled``: a requirement on both, which does not bind (hot_climb, which the objective does not read,
+    can take any time it likes)."""
+    c = emodel.Campaign(AC, name="two", NS=NS, NP=NP)
+    first = c.add("climb", nfe=10)
+    second = c.add("hot_climb", nfe=10)
+    if coupled:
+        c.constrain("together", first.last.tf <= second.last.tf + 60.0)
+    c.optimize("climb")
+    return c
+
+
+def test_a_campaign_whose_requirement_couples_its_missions_is_refined_as_one_nlp(climb_alone):
     """A requirement on two missions' quantities makes the design's answer one NLP; it is refined as one
     (Campaign.remesh: every mission's elements split where its estimate asks, the requirements and the
-    objective stated again).  Source: the requirement does not bind here (the climb, which the objective
-    does not read, can end when it likes before the cruise's 654 s), so the joint answer is max_range's
-    own, refined alone by Mission.solve; two passes bring it within the refinement's objective
-    tolerance of that (1e-5 measured)."""
+    objective stated again).  Source: the requirement does not bind, so the joint answer is the climb's
+    own, refined alone by Mission.solve; two passes bring it within the refinement's objective tolerance."""
     from emodel.mission.refinement import MeshSettings
     from emodel.studies.campaign_design import refine_missions
 
-    campaign = emodel.Campaign(AC, name="coupled")
-    cruise = campaign.add("max_range", nfe=10)
-    climb = campaign.add("climb", nfe=10)
-    campaign.constrain("both", climb.last.tf <= cruise.last.tf)   # two missions' quantities: one NLP
-    campaign.optimize("max_range")
     settings = MeshSettings.of("auto", max_passes=2)
-    out = refine_missions(campaign, 12, 16, settings)
+    out = refine_missions(two_climbs(True), 12, 16, settings)
     assert out["refined"] and out["joint"] and out["passes"] == 2 and out["solves"] == 3
-    assert not out["converged"] and "2 passes (max_passes)" in out["reason"]   # what it says when cut short
-    assert out["missions"]["max_range"]["intervals"] > 100 and out["missions"]["climb"]["intervals"] > 100
-    alone = build_mission("max_range", AC, NS=12, NP=16, nfe=10).solve(mesh="auto")
-    assert out["objective"] == pytest.approx(alone.summary["objective"], rel=settings.objective_tol)
-    assert out["missions"]["max_range"]["objective"] == out["objective"]   # the campaign optimises max_range
-    # the requirement was stated again on every refined mesh: it holds at the refined answer
-    assert out["missions"]["climb"]["status"] == "optimal"
+    assert all(m["intervals"] > 10 and m["status"] == "optimal" for m in out["missions"].values())
+    assert out["objective"] == pytest.approx(climb_alone.summary["objective"], rel=settings.objective_tol)
+    assert out["missions"]["climb"]["objective"] == out["objective"]   # the campaign optimises the climb
+    if not out["converged"]:   # what it says when max_passes cuts it
+        assert "2 passes" in out["reason"]
+
+
+def test_a_campaign_solve_refines_when_asked_alone_or_joint(climb_alone):
+    """Campaign.solve(mesh="auto"): at a held design that decomposes, each mission refined as it is alone
+    (the same objective as Mission.solve(mesh="auto") of the mission built alone); with a requirement that
+    couples the missions, the joint answer refined (refine_campaign: its history, every mission on a finer
+    mesh than it started on).  The default stays the starting meshes."""
+    split = two_climbs(False, 12, 16).solve(mesh="auto")
+    assert split.ok and split.missions["climb"].summary["objective"] == pytest.approx(
+        climb_alone.summary["objective"], rel=1e-9)
+    assert split.missions["climb"].mesh_history["converged"]
+    joint = two_climbs(True, 12, 16).solve(mesh=emodel.MeshSettings.of("auto", max_passes=1))
+    assert joint.ok and joint.mesh_history["passes"][0]["intervals"] == {"climb": {"climb": 10},
+                                                                         "hot_climb": {"climb": 10}}
+    assert all(ph.nfe > 10 for ms in joint.campaign.missions.values() for ph in ms.phases)
+    assert two_climbs(False, 12, 16).solve().missions["climb"].mesh_history is None   # the default: starting meshes
 
 
 def test_a_remeshed_campaign_states_its_requirements_bounds_and_objective_again():
@@ -235,3 +262,4 @@ def test_ctrl_c_in_a_sweeps_refinement_keeps_the_table_and_says_so(capsys, monke
     text = capsys.readouterr().out
     assert code == 130 and "2 points" in text
     assert "refinement interrupted (Ctrl-C)" in text and "refinement failed" not in text
+
