@@ -128,6 +128,7 @@ def test_campaign_names_the_mission_on_the_limit_and_each_missions_change(tmp_pa
     assert unbuilt["without"] is None and "rebuild=" in unbuilt["not_compared"]
 
 
+@pytest.mark.slow   # about 25 s: two campaign searches over cells; campaign and pareto's thermal comparisons run by default
 def test_campaign_over_cells_against_itself_without_the_temperature(tmp_path):
     file = tmp_path / "hot_campaign.py"
     file.write_text(CAMPAIGN)
