@@ -293,16 +293,6 @@ def ipopt_option(text):
     return name.strip(), value.strip()
 
 
-def _word(word):
-    """A value word as an int, else a float, else the word (when IPOPT cannot be asked its type)."""
-    for kind in (int, float):
-        try:
-            return kind(word)
-        except ValueError:
-            pass
-    return word
-
-
 def solver_settings(args):
     """The solver settings of ``--backend`` and ``--ipopt`` (emodel.solver.SolverSettings), each value read
     by its option's type and checked by IPOPT itself before anything is solved
@@ -314,8 +304,6 @@ def solver_settings(args):
     words = dict(getattr(args, "ipopt", None) or [])
     try:
         options = read_options(words) if words else {}
-        if options is None:   # no library to ask: the words as they parse
-            options = {key: _word(word) for key, word in words.items()}
         if options:
             check_options(options)   # and the lines of an option file one names
         return SolverSettings(args.backend, options)

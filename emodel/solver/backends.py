@@ -338,10 +338,13 @@ def check_options(opts) -> bool:
 
 def read_options(words) -> dict | None:
     """``{key: 'word'}`` (a command line's option values) read by each option's type as IPOPT accepts
-    it (``tol=1`` is the number 1.0, ``max_iter=300`` the integer): {key: value}, an OptionError naming
-    the first refusal, or None if the library to ask is unusable."""
+    it (``tol=1`` is the number 1.0, ``max_iter=300`` the integer): {key: value}, or an OptionError
+    naming the first refusal.  If the library to ask is unusable, each word as it first parses (an
+    int, else a float, else the word), unchecked."""
     with _throwaway_problem() as problem:
-        return None if problem is None else ipopt_options.read_words(problem.add_option, words)
+        if problem is None:
+            return {key: ipopt_options.readings(word)[0] for key, word in words.items()}
+        return ipopt_options.read_words(problem.add_option, words)
 
 
 def _nlpsol_refusal(opts, message, printed):

@@ -154,7 +154,7 @@ def _set_file_line(add, key, word, where):
     (an integer, a number, a string, as it parses) is tried; a refusal that is not about the type is
     the one reported."""
     errors = []
-    for value in _readings(word):
+    for value in readings(word):
         try:
             _set_one(add, key, value, where)
             return value
@@ -213,7 +213,9 @@ def file_options(options):
     return out
 
 
-def _readings(word):
+def readings(word):
+    """The values a word of an option file can be, in the order IPOPT's types are tried: an int, a
+    float, the word itself."""
     out = []
     for kind in (int, float):
         try:
