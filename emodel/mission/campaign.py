@@ -70,7 +70,6 @@ class Campaign(Problem):
             raise TypeError(f"aircraft must be an emodel.params.Aircraft (emodel.load_aircraft), "
                             f"got {type(aircraft).__name__}")
         self.aircraft = aircraft.with_esc_model(esc_model)   # None: the aircraft's; one pack, one ESC model
-        self.use_solver(solver)   # the backend and IPOPT options of its solves, its missions' too
         self.model = m = pyo.ConcreteModel(name=name)
         declare_topology(m, aircraft.design)   # the shared NS, NP
         m.ties = pyo.ConstraintList(doc="each mission's NS and NP equal the shared design")
@@ -80,6 +79,7 @@ class Campaign(Problem):
         m.epsilon = pyo.Param(pyo.Any, mutable=True, within=pyo.Any, initialize={}, doc="bounds on the missions' objectives")
         m.dual = pyo.Suffix(direction=pyo.Suffix.IMPORT)
         self.missions: dict[str, Mission] = {}
+        self.use_solver(solver)   # the backend and IPOPT options of its solves, its missions' too
         self._objectives: dict = {}           # mission name -> its own (deactivated) Objective
         self.recipes: dict = {}               # mission name -> (source, build options), to build it again
         self._requirements: dict = {}         # name -> (relation, label, home: a mission, DESIGN or COUPLED)
@@ -106,7 +106,7 @@ class Campaign(Problem):
     def use_solver(self, settings=None, *, backend=None, options=None):
         """Problem.use_solver, for the campaign and each of its missions (also those added later)."""
         super().use_solver(settings, backend=backend, options=options)
-        for ms in getattr(self, "missions", {}).values():
+        for ms in self.missions.values():
             ms.use_solver(self.solver)
         return self
 
